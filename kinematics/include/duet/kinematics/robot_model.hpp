@@ -1,0 +1,126 @@
+#pragma once
+/// A serial-chain robot model (one arm) loaded from URDF: the chain from a base link to a tip link with fixed
+/// joints folded, forward kinematics of any link and Jacobians. Immutable after loading; every const method
+/// is thread-safe and allocation-free.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "duet/kinematics/error.hpp"
+#include "duet/kinematics/geometry.hpp"
+#include "duet/kinematics/types.hpp"
+
+namespace duet {
+
+enum class JointType { kRevolute, kContinuous, kPrismatic };
+const char* to_string(JointType t);
+
+/// One moving joint of the chain, in chain order (joint i moves with q[i]).
+struct JointInfo {
+  std::string name;
+  JointType type = JointType::kRevolute;
+  /// Pose of the joint frame at q = 0 in the output frame of the previous moving joint (or the base link for
+  /// the first joint); the fixed joints in between are folded in.
+  Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit axis in the joint frame
+  double lower = 0.0;          ///< rad or m; -infinity for continuous joints
+  double upper = 0.0;          ///< rad or m; +infinity for continuous joints
+  double velocity = 0.0;       ///< rad/s or m/s, > 0
+  double acceleration = 0.0;   ///< rad/s^2 or m/s^2; +infinity until set (URDF has no acceleration limits)
+  double effort = 0.0;         ///< N m or N (informational)
+};
+
+/// A link rigidly attached to the output frame of one moving joint (or to the base when joint == -1).
+struct LinkInfo {
+  std::string name;
+  int joint = -1;                                      ///< index of the moving joint that carries the link
+  Eigen::Isometry3d X_JL = Eigen::Isometry3d::Identity();  ///< link frame in that joint's output frame
+  std::vector<PlacedShape> collision;                  ///< URDF <collision> shapes, X_PS in the link frame
+  bool on_chain = false;                               ///< on the base->tip path (else fixed off-chain link)
+};
+
+/// Which frame a Jacobian's twist is expressed in. Rows are [v; w].
+enum class JacobianFrame {
+  kSpatial,       ///< twist of the link in the base frame at the base origin (Murray-Li-Sastry spatial)
+  kBody,          ///< twist in the link frame at the link origin
+  kWorldAligned,  ///< base-frame axes, linear velocity of the link origin (hybrid; d p_BL / dt = J_v qdot)
+};
+
+class RobotModel {
+ public:
+  /// Loads the chain base_link -> tip_link of a URDF file. Mesh file names of <collision> elements are
+  /// resolved relative to the URDF's directory (absolute paths and file:// also work; package:// does not).
+  static Expected<RobotModel> fromUrdfFile(const std::string& path, const std::string& base_link,
+                                           const std::string& tip_link);
+  /// Same, from URDF text; `source_name` names it in errors and `base_dir` resolves relative mesh paths.
+  static Expected<RobotModel> fromUrdfString(const std::string& xml, const std::string& base_link,
+                                             const std::string& tip_link, const std::string& source_name,
+                                             const std::string& base_dir);
+
+  [[nodiscard]] const std::string& name() const { return name_; }
+  [[nodiscard]] const std::string& baseLinkName() const { return links_.front().name; }
+  [[nodiscard]] int dof() const { return static_cast<int>(joints_.size()); }
+  [[nodiscard]] const std::vector<JointInfo>& joints() const { return joints_; }
+  [[nodiscard]] const std::vector<LinkInfo>& links() const { return links_; }
+  [[nodiscard]] int numLinks() const { return static_cast<int>(links_.size()); }
+  /// Index of a link by name, or -1.
+  [[nodiscard]] int linkIndex(std::string_view name) const;
+  [[nodiscard]] int tipLink() const { return tip_link_; }
+
+  [[nodiscard]] const VectorX& lowerLimits() const { return lower_; }
+  [[nodiscard]] const VectorX& upperLimits() const { return upper_; }
+  [[nodiscard]] const VectorX& velocityLimits() const { return velocity_; }
+  [[nodiscard]] const VectorX& accelerationLimits() const { return acceleration_; }
+  /// 1 for continuous joints (wrapped by metrics and unbounded), else 0.
+  [[nodiscard]] const Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, kMaxDof, 1>& continuousMask() const { return continuous_; }
+  /// Bounds for uniform sampling: the position limits, with [-pi, pi] for continuous joints.
+  [[nodiscard]] const VectorX& samplingLower() const { return sampling_lower_; }
+  [[nodiscard]] const VectorX& samplingUpper() const { return sampling_upper_; }
+  /// True when every bounded joint is within [lower - tol, upper + tol] and every entry is finite.
+  [[nodiscard]] bool withinLimits(const Eigen::Ref<const VectorX>& q, double tol = 0.0) const;
+
+  /// Sets the acceleration limits (from the setup file). Throws std::invalid_argument on a wrong size or a
+  /// non-positive / non-finite entry.
+  void setAccelerationLimits(const Eigen::Ref<const VectorX>& a);
+
+  /// Pose of the tip link in the base link frame. Precondition: q.size() == dof().
+  [[nodiscard]] Eigen::Isometry3d forwardKinematics(const Eigen::Ref<const VectorX>& q) const;
+  /// Pose of link `link` in the base link frame.
+  [[nodiscard]] Eigen::Isometry3d forwardKinematics(const Eigen::Ref<const VectorX>& q, int link) const;
+  /// Poses of all links (X_BL[i] for links()[i]) in one pass. X_BL must hold numLinks() entries.
+  void forwardKinematicsAll(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d* X_BL) const;
+  /// Jacobian of link `link` (default: the tip) in the requested frame; J is resized to 6 x dof() (inline
+  /// storage, no allocation). Columns of joints that do not move the link are zero.
+  void jacobian(const Eigen::Ref<const VectorX>& q, Matrix6X& J, JacobianFrame frame = JacobianFrame::kSpatial,
+                int link = -1) const;
+  /// Tip pose and tip Jacobian from one pass (the IK inner loop uses this).
+  void forwardKinematicsAndJacobian(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d& X_BT, Matrix6X& J,
+                                    JacobianFrame frame) const;
+
+ private:
+  RobotModel() = default;
+  void finalize();
+  // Joint output frames and world axes for joints 0..last (inclusive), from one pass.
+  void jointFrames(const Eigen::Ref<const VectorX>& q, int last, Eigen::Matrix3d* R, Eigen::Vector3d* p) const;
+  void jacobianFromFrames(const Eigen::Matrix3d* R, const Eigen::Vector3d* p, int link, const Eigen::Isometry3d& X_BL,
+                          Matrix6X& J, JacobianFrame frame) const;
+
+  std::string name_;
+  std::vector<JointInfo> joints_;
+  std::vector<LinkInfo> links_;  // links_[0] is the base link
+  int tip_link_ = 0;
+  VectorX lower_, upper_, velocity_, acceleration_, sampling_lower_, sampling_upper_;
+  Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, kMaxDof, 1> continuous_;
+  // Hot-path copies of the joint data (contiguous, no strings).
+  struct FastJoint {
+    Eigen::Matrix3d R_PJ;
+    Eigen::Vector3d p_PJ;
+    Eigen::Vector3d axis;
+    bool identity_rotation;
+    bool axis_z;  // axis == +z: the rotation is a 2-column update
+    bool prismatic;
+  };
+  std::vector<FastJoint> fast_;
+};
+
+}  // namespace duet

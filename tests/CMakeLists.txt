@@ -1,0 +1,31 @@
+find_package(Catch2 2.13 REQUIRED)
+
+# One Catch2 main and the allocation counter, compiled once and shared by every test executable.
+add_library(duet_test_support STATIC support/catch_main.cpp support/alloc_counter.cpp support/test_paths.cpp)
+target_include_directories(duet_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(duet_test_support PUBLIC Catch2::Catch2 Eigen3::Eigen)
+target_compile_definitions(duet_test_support PRIVATE DUET_ROBOTS_DIR="${DUET_ROBOTS_DIR}"
+                           DUET_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DUET_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+# tests/<module>/*.cpp -> duet_tests_<module>, linked against duet_<module>.
+foreach(module kinematics collision trajectory engine tools)
+  file(GLOB test_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
+  if(NOT test_srcs)
+    continue()
+  endif()
+  if(module STREQUAL "tools")
+    set(lib duet_engine)
+  else()
+    set(lib duet_${module})
+  endif()
+  add_executable(duet_tests_${module} ${test_srcs})
+  target_link_libraries(duet_tests_${module} PRIVATE duet_test_support ${lib} nlohmann_json::nlohmann_json)
+  duet_set_warnings(duet_tests_${module})
+  add_test(NAME ${module} COMMAND duet_tests_${module})
+endforeach()
+
+# Per-test-directory CMake fragments (consumer build, CLI tests, ...).
+file(GLOB extra_cmake CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cmake")
+foreach(f ${extra_cmake})
+  include(${f})
+endforeach()

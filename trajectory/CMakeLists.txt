@@ -1,0 +1,1 @@
+duet_add_module(trajectory DEPS duet_kinematics)
