@@ -1,0 +1,136 @@
+#pragma once
+/// Time-optimal path parameterization by reachability analysis (TOPP-RA):
+/// H. Pham, Q.-C. Pham, "A New Approach to Time-Optimal Path Parameterization based on Reachability Analysis",
+/// IEEE T-RO 34(3), 2018. Per-joint velocity and acceleration limits, in the variables x = sdot^2 and u = sddot
+/// (u constant on each grid interval, x_{i+1} = x_i + 2 Delta u_i). A backward pass computes the controllable
+/// sets K_i = [0, hi_i] with one 2-variable LP per stage (solveLp2), a forward pass picks the largest u_i that
+/// keeps x_{i+1} in K_{i+1}. Starts and ends at rest. See docs/trajectory.md.
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "duet/kinematics/types.hpp"
+#include "duet/trajectory/path_spline.hpp"
+
+namespace duet {
+
+/// Symmetric per-joint limits |qd_j| <= velocity(j) (rad/s), |qdd_j| <= acceleration(j) (rad/s^2).
+struct RetimingLimits {
+  VectorX velocity;
+  VectorX acceleration;
+};
+
+/// Where the stage constraints are imposed (paper, section VI "discretization").
+enum class Discretization {
+  kCollocation,    ///< acceleration limits at s_i with (u_i, x_i) only
+  kInterpolation,  ///< also at s_{i+1} with (u_i, x_i + 2 Delta u_i): both one-sided accelerations at each
+                   ///< gridpoint are within limits (default; the sampled trajectory then stays much closer)
+};
+/// Short name of a Discretization.
+const char* to_string(Discretization d);
+
+/// Settings of a retiming. Plain aggregate; copy freely.
+struct ToppraSettings {
+  /// Gridpoints, uniform in s including both ends (>= 3), or 0 for automatic: clamp(kAutoPerSegment *
+  /// segments + 1, kAutoMinGridpoints, kAutoMaxGridpoints).
+  int num_gridpoints = 0;
+  Discretization discretization = Discretization::kInterpolation;
+  /// Safety factors in (0, 1]: the retimer uses velocity_scale * v_max and acceleration_scale * a_max, leaving a
+  /// margin for the small excess between gridpoints (docs/trajectory.md, "Tolerances").
+  double velocity_scale = 1.0;
+  double acceleration_scale = 1.0;
+  /// Between gridpoints the spline's q' and q'' vary, so limits met at gridpoints can be exceeded in between.
+  /// When true, the retimer computes the worst ratio inside every interval (acceleration exactly, velocity at
+  /// three interior points) and slows the whole result uniformly by the factor that brings it back to 1.
+  bool guard_between_gridpoints = true;
+
+  static constexpr int kAutoPerSegment = 8;
+  static constexpr int kAutoMinGridpoints = 1001;
+  static constexpr int kAutoMaxGridpoints = 4001;
+};
+
+/// Outcome of a retiming.
+enum class ToppraStatus {
+  kOk,                  ///< time-optimal (on the grid) rest-to-rest parameterization found
+  kZeroLengthPath,      ///< the path has length 0: one gridpoint, duration 0 (Trajectory accepts it)
+  kInvalidInput,        ///< see ToppraResult::reason
+  kInfeasibleAtStage,   ///< an LP (backward) or the step (forward) at ToppraResult::stage had no solution
+  kStalledAtStage,      ///< sdot = 0 at both ends of interval ToppraResult::stage (infinite time)
+};
+/// Short name of a ToppraStatus.
+const char* to_string(ToppraStatus s);
+
+/// Why an input was rejected (kInvalidInput).
+enum class InvalidInputReason {
+  kNone,
+  kPathNotBuilt,       ///< the PathSpline is not valid (build failed or never called)
+  kDimensionMismatch,  ///< limit vectors do not have path.dof() entries
+  kNonFiniteLimit,     ///< a limit is NaN or infinite
+  kNonPositiveLimit,   ///< a limit is <= 0
+  kTooFewGridpoints,   ///< settings.num_gridpoints is 1, 2 or negative
+  kBadSafetyFactor,    ///< a scale is not in (0, 1]
+};
+/// Short name of an InvalidInputReason.
+const char* to_string(InvalidInputReason r);
+
+/// Result of Toppra::retime. The spans view the workspace and stay valid until its next retime or reserve.
+struct ToppraResult {
+  ToppraStatus status = ToppraStatus::kInvalidInput;
+  InvalidInputReason reason = InvalidInputReason::kNone;
+  int stage = -1;            ///< gridpoint index of an infeasible/stalled stage, else -1
+  int joint = -1;            ///< on kNonFiniteLimit / kNonPositiveLimit: the offending joint
+  int num_gridpoints = 0;
+  double duration = 0.0;     ///< seconds (kOk or kZeroLengthPath)
+  double time_scale = 1.0;   ///< uniform slow-down applied by the guard (>= 1; 1 if none was needed)
+  double guard_velocity_ratio = 1.0;      ///< worst |qd|/v_max found between gridpoints before the slow-down
+  double guard_acceleration_ratio = 1.0;  ///< worst |qdd|/a_max found between gridpoints before the slow-down
+  std::span<const double> s;      ///< gridpoints (path units)
+  std::span<const double> sdot;   ///< path speed at each gridpoint (>= 0, 0 at both ends)
+  std::span<const double> sddot;  ///< constant path acceleration on [s_i, s_{i+1}] (entry N-1 is 0)
+  std::span<const double> time;   ///< time at each gridpoint (s), time[0] = 0
+  std::span<const double> controllable_hi;  ///< backward-pass upper bound of K_i (x units); K_i = [0, hi_i]
+};
+
+/// Caller-owned scratch of a retiming; one per thread. A retiming with at most the reserved gridpoints and
+/// joints does not allocate. Thread-safety: not shareable between concurrent retimings.
+class ToppraWorkspace {
+ public:
+  /// Reserves for max_gridpoints gridpoints and kMaxDof joints (allocates).
+  explicit ToppraWorkspace(int max_gridpoints = ToppraSettings::kAutoMaxGridpoints) { reserve(max_gridpoints); }
+  /// Grows the reservation to max_gridpoints (allocates; never shrinks).
+  void reserve(int max_gridpoints);
+  /// Largest gridpoint count that retimes without allocating.
+  [[nodiscard]] int capacity() const { return capacity_; }
+
+ private:
+  friend class Toppra;
+  void resize(int gridpoints, int dof);
+  int capacity_ = 0;
+  std::vector<double> alpha_, beta_;  // gridpoints x dof (row per gridpoint): q'/a and q''/a
+  std::vector<double> s_, xv_, hi_, x_, u_, sdot_, t_;
+  std::vector<double> rp_, rq_, rlo_, rhi_;  // LP rows of one stage
+  std::vector<int> rid_;
+};
+
+/// The retimer: immutable limits and settings. Thread-safety: const, shareable; each thread its own workspace.
+class Toppra {
+ public:
+  /// Stores limits and settings; they are validated by retime (which reports kInvalidInput), never thrown.
+  Toppra(RetimingLimits limits, ToppraSettings settings = {}) : limits_(std::move(limits)), settings_(settings) {}
+
+  /// Rest-to-rest time-optimal parameterization of path within the limits. Allocation-free when the gridpoint
+  /// count is within ws.capacity(); never throws, never loops unboundedly (one LP per stage).
+  [[nodiscard]] ToppraResult retime(const PathSpline& path, ToppraWorkspace& ws) const;
+
+  /// Gridpoint count the settings give for path (num_gridpoints or the automatic rule).
+  [[nodiscard]] int gridpointCount(const PathSpline& path) const;
+
+  [[nodiscard]] const RetimingLimits& limits() const { return limits_; }
+  [[nodiscard]] const ToppraSettings& settings() const { return settings_; }
+
+ private:
+  RetimingLimits limits_;
+  ToppraSettings settings_;
+};
+
+}  // namespace duet

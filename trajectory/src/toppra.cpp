@@ -1,0 +1,369 @@
+#include "duet/trajectory/toppra.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "duet/trajectory/seidel_lp.hpp"
+#include "duet/trajectory/tolerances.hpp"
+
+namespace duet {
+
+const char* to_string(Discretization d) {
+  switch (d) {
+    case Discretization::kCollocation: return "collocation";
+    case Discretization::kInterpolation: return "interpolation";
+  }
+  return "unknown";
+}
+
+const char* to_string(ToppraStatus s) {
+  switch (s) {
+    case ToppraStatus::kOk: return "ok";
+    case ToppraStatus::kZeroLengthPath: return "zero-length path";
+    case ToppraStatus::kInvalidInput: return "invalid input";
+    case ToppraStatus::kInfeasibleAtStage: return "infeasible at stage";
+    case ToppraStatus::kStalledAtStage: return "stalled at stage";
+  }
+  return "unknown";
+}
+
+const char* to_string(InvalidInputReason r) {
+  switch (r) {
+    case InvalidInputReason::kNone: return "none";
+    case InvalidInputReason::kPathNotBuilt: return "path not built";
+    case InvalidInputReason::kDimensionMismatch: return "limit size differs from path dof";
+    case InvalidInputReason::kNonFiniteLimit: return "non-finite limit";
+    case InvalidInputReason::kNonPositiveLimit: return "non-positive limit";
+    case InvalidInputReason::kTooFewGridpoints: return "too few gridpoints (need >= 3)";
+    case InvalidInputReason::kBadSafetyFactor: return "safety factor not in (0, 1]";
+  }
+  return "unknown";
+}
+
+void ToppraWorkspace::reserve(int max_gridpoints) {
+  if (max_gridpoints <= capacity_) return;
+  const auto n = static_cast<std::size_t>(max_gridpoints);
+  for (auto* v : {&alpha_, &beta_}) v->reserve(n * kMaxDof);
+  for (auto* v : {&s_, &xv_, &hi_, &x_, &u_, &sdot_, &t_}) v->reserve(n);
+  const auto rows = static_cast<std::size_t>(2 * kMaxDof + 1);
+  for (auto* v : {&rp_, &rq_, &rlo_, &rhi_}) v->reserve(rows);
+  rid_.reserve(rows);
+  capacity_ = max_gridpoints;
+}
+
+void ToppraWorkspace::resize(int gridpoints, int dof) {
+  reserve(gridpoints);
+  const auto n = static_cast<std::size_t>(gridpoints);
+  alpha_.resize(n * static_cast<std::size_t>(dof));
+  beta_.resize(n * static_cast<std::size_t>(dof));
+  for (auto* v : {&s_, &xv_, &hi_, &x_, &u_, &sdot_, &t_}) v->resize(n);
+  const auto rows = static_cast<std::size_t>(2 * dof + 1);
+  for (auto* v : {&rp_, &rq_, &rlo_, &rhi_}) v->resize(rows);
+  rid_.resize(rows);
+}
+
+int Toppra::gridpointCount(const PathSpline& path) const {
+  if (settings_.num_gridpoints != 0) return settings_.num_gridpoints;
+  const int segs = std::max(1, static_cast<int>(path.knots().size()) - 1);
+  return std::clamp(ToppraSettings::kAutoPerSegment * segs + 1, ToppraSettings::kAutoMinGridpoints,
+                    ToppraSettings::kAutoMaxGridpoints);
+}
+
+namespace {
+
+ToppraResult invalid(InvalidInputReason r, int joint = -1) {
+  ToppraResult res;
+  res.status = ToppraStatus::kInvalidInput;
+  res.reason = r;
+  res.joint = joint;
+  return res;
+}
+
+}  // namespace
+
+ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
+  // ---- validation (statuses, never throws) ----
+  if (!path.valid()) return invalid(InvalidInputReason::kPathNotBuilt);
+  const int n = path.dof();
+  if (limits_.velocity.size() != n || limits_.acceleration.size() != n) {
+    return invalid(InvalidInputReason::kDimensionMismatch);
+  }
+  for (int j = 0; j < n; ++j) {
+    const double v = limits_.velocity[j];
+    const double a = limits_.acceleration[j];
+    if (!std::isfinite(v) || !std::isfinite(a)) return invalid(InvalidInputReason::kNonFiniteLimit, j);
+    if (v <= 0.0 || a <= 0.0) return invalid(InvalidInputReason::kNonPositiveLimit, j);
+  }
+  const double vs = settings_.velocity_scale;
+  const double as = settings_.acceleration_scale;
+  if (!(vs > 0.0 && vs <= 1.0) || !(as > 0.0 && as <= 1.0)) return invalid(InvalidInputReason::kBadSafetyFactor);
+  const int num = gridpointCount(path);
+  if (num < 3) return invalid(InvalidInputReason::kTooFewGridpoints);
+
+  ToppraResult res;
+  const double length = path.length();
+  if (length <= trajectory_tol::kZeroLength) {
+    ws.resize(1, n);
+    ws.s_[0] = ws.sdot_[0] = ws.u_[0] = ws.t_[0] = ws.hi_[0] = ws.x_[0] = 0.0;
+    res.status = ToppraStatus::kZeroLengthPath;
+    res.num_gridpoints = 1;
+    res.s = {ws.s_.data(), 1};
+    res.sdot = {ws.sdot_.data(), 1};
+    res.sddot = {ws.u_.data(), 1};
+    res.time = {ws.t_.data(), 1};
+    res.controllable_hi = {ws.hi_.data(), 1};
+    return res;
+  }
+
+  ws.resize(num, n);
+  const auto N = static_cast<std::size_t>(num);
+  res.num_gridpoints = num;
+  // Views are set up front so that a failed retiming still shows how far each pass got.
+  res.s = {ws.s_.data(), N};
+  res.sdot = {ws.sdot_.data(), N};
+  res.sddot = {ws.u_.data(), N};
+  res.time = {ws.t_.data(), N};
+  res.controllable_hi = {ws.hi_.data(), N};
+  const double delta = length / static_cast<double>(num - 1);
+  const double x_cap = trajectory_tol::kMaxSquaredPathSpeed;
+  const double u_cap = 2.0 * x_cap / delta;  // |u| beyond this would leave [0, x_cap] within one interval
+
+  // Grid: uniform, then the gridpoint nearest to each interior waypoint knot is moved onto it (endpoints stay),
+  // so that almost no interval contains a knot and the path is one cubic per interval (the guard below relies
+  // on that). Spacing stays within [delta / 2, 3 delta / 2]; the count stays num.
+  for (std::size_t i = 0; i < N; ++i) ws.s_[i] = i + 1 == N ? length : delta * static_cast<double>(i);
+  {
+    const auto knots = path.knots();
+    for (std::size_t k = 1; k + 1 < knots.size(); ++k) {
+      const auto g = static_cast<std::size_t>(std::llround(knots[k] / delta));
+      if (g == 0 || g + 1 >= N) continue;
+      // Only snap if the point is still on its uniform position (first knot wins a shared cell).
+      if (ws.s_[g] == delta * static_cast<double>(g)) ws.s_[g] = knots[k];
+    }
+  }
+  const bool interp = settings_.discretization == Discretization::kInterpolation;
+
+  double inv_a[kMaxDof];
+  double v2[kMaxDof];
+  for (int j = 0; j < n; ++j) {
+    inv_a[j] = 1.0 / (as * limits_.acceleration[j]);
+    const double v = vs * limits_.velocity[j];
+    v2[j] = v * v;
+  }
+
+  // ---- pass 1: path derivatives at the gridpoints, normalized by the acceleration limits ----
+  {
+    double dq[kMaxDof];
+    double ddq[kMaxDof];
+    int seg = 0;
+    for (std::size_t i = 0; i < N; ++i) {
+      const double s = ws.s_[i];
+      seg = path.findSegment(s, seg);
+      path.evaluateInSegment(seg, s, nullptr, dq, ddq);
+      double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
+      double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
+      for (int j = 0; j < n; ++j) {
+        al[j] = dq[j] * inv_a[j];
+        be[j] = ddq[j] * inv_a[j];
+      }
+    }
+  }
+  // Velocity bound at each gridpoint: x_i <= min_j v_j^2 / q'_j(s_i)^2 (between gridpoints: see the guard).
+  for (std::size_t i = 0; i < N; ++i) {
+    const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
+    double xv = x_cap;
+    for (int j = 0; j < n; ++j) {
+      const double dq = al[j] / inv_a[j];
+      const double d2 = dq * dq;
+      if (d2 * xv > v2[j]) xv = v2[j] / d2;
+    }
+    ws.xv_[i] = xv;
+  }
+
+  // ---- pass 2 (backward): controllable sets K_i = [0, hi_i]. ----
+  // The origin (x = 0, u = 0) satisfies every stage row (no constant terms), so 0 is in every K_i and only the
+  // upper end needs an LP: hi_i = max x over the stage rows with x + 2 Delta u in K_{i+1}.
+  ws.hi_[N - 1] = 0.0;  // end at rest
+  const int rows = interp ? 2 * n + 1 : n + 1;
+  double* rp = ws.rp_.data();
+  double* rq = ws.rq_.data();
+  double* rlo = ws.rlo_.data();
+  double* rhi = ws.rhi_.data();
+  int* rid = ws.rid_.data();
+  int warm0 = 0;  // canonical ids of the rows active at the previous stage (warm start)
+  int warm1 = -1;
+  for (std::size_t i = N - 1; i-- > 0;) {
+    const double two_delta = 2.0 * (ws.s_[i + 1] - ws.s_[i]);
+    const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
+    const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
+    // canonical order: 0 = K_{i+1} row, 1..n = acceleration at s_i, n+1..2n = acceleration at s_{i+1}
+    rp[0] = two_delta;
+    rq[0] = 1.0;
+    rlo[0] = 0.0;
+    rhi[0] = ws.hi_[i + 1];
+    for (int j = 0; j < n; ++j) {
+      rp[1 + j] = al[j];
+      rq[1 + j] = be[j];
+      rlo[1 + j] = -1.0;
+      rhi[1 + j] = 1.0;
+    }
+    if (interp) {
+      const double* al1 = al + n;
+      const double* be1 = be + n;
+      for (int j = 0; j < n; ++j) {
+        rp[1 + n + j] = al1[j] + two_delta * be1[j];
+        rq[1 + n + j] = be1[j];
+        rlo[1 + n + j] = -1.0;
+        rhi[1 + n + j] = 1.0;
+      }
+    }
+    for (int r = 0; r < rows; ++r) rid[r] = r;
+    // Move the previously active rows to the front (positions 0 and 1).
+    auto swapRows = [&](int a, int b) {
+      std::swap(rp[a], rp[b]);
+      std::swap(rq[a], rq[b]);
+      std::swap(rlo[a], rlo[b]);
+      std::swap(rhi[a], rhi[b]);
+      std::swap(rid[a], rid[b]);
+    };
+    if (warm0 > 0 && warm0 < rows) swapRows(0, warm0);
+    if (warm1 >= 0 && warm1 < rows && warm1 != warm0) {
+      const int pos = warm1 == 0 ? warm0 : warm1;
+      if (pos != 1 && pos > 0) swapRows(1, pos);
+    }
+
+    Lp2Problem lp;
+    lp.c_u = 0.0;
+    lp.c_x = 1.0;
+    lp.u_lo = -u_cap;
+    lp.u_hi = u_cap;
+    lp.x_lo = 0.0;
+    lp.x_hi = ws.xv_[i];
+    lp.p = rp;
+    lp.q = rq;
+    lp.lo = rlo;
+    lp.hi = rhi;
+    lp.count = rows;
+    const Lp2Result sol = solveLp2(lp);
+    if (sol.status != Lp2Status::kOptimal) {
+      res.status = ToppraStatus::kInfeasibleAtStage;
+      res.stage = static_cast<int>(i);
+      return res;
+    }
+    ws.hi_[i] = std::clamp(sol.x, 0.0, ws.xv_[i]);
+    warm0 = sol.active[0] >= 0 ? rid[sol.active[0]] : 0;
+    warm1 = sol.active[1] >= 0 ? rid[sol.active[1]] : -1;
+  }
+
+  // ---- pass 3 (forward, greedy): largest u_i keeping x_{i+1} in K_{i+1} and the stage rows satisfied ----
+  ws.x_[0] = 0.0;  // start at rest; 0 is in K_0
+  for (std::size_t i = 0; i + 1 < N; ++i) {
+    const double x = ws.x_[i];
+    const double two_delta = 2.0 * (ws.s_[i + 1] - ws.s_[i]);
+    const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
+    const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
+    // 1-D Seidel step: start from the K_{i+1} bound and lower u only at violated rows (one division each),
+    // then verify the lower sides; a division per row is the cost this avoids.
+    const double k_lo = -x / two_delta;
+    const double k_hi = (ws.hi_[i + 1] - x) / two_delta;
+    double u = std::min(k_hi, u_cap);
+    const int stage_rows = interp ? 2 * n : n;
+    auto rowP = [&](int r) { return r < n ? al[r] : al[r] + two_delta * be[r]; };  // al[r] = al1[r - n]
+    auto rowQ = [&](int r) { return be[r]; };
+    for (int r = 0; r < stage_rows; ++r) {
+      const double p = rowP(r);
+      const double qx = rowQ(r) * x;
+      const double v = p * u + qx;
+      // u above this row's upper end in u: lower it onto that end. (u below the row's lower end cannot be
+      // repaired by lowering; the check below catches it.)
+      if (p > 0.0 && v > 1.0) {
+        u = (1.0 - qx) / p;
+      } else if (p < 0.0 && v < -1.0) {
+        u = (-1.0 - qx) / p;
+      }
+    }
+    // Lower sides: every row must admit u (up to rounding), and u >= k_lo keeps x_{i+1} >= 0.
+    double excess = std::max(0.0, k_lo - u) * two_delta;  // in x units
+    for (int r = 0; r < stage_rows; ++r) {
+      const double v = std::abs(rowP(r) * u + rowQ(r) * x);
+      excess = std::max(excess, v - 1.0);
+    }
+    if (excess > trajectory_tol::kForwardSlack) {
+      // Empty only by rounding in exact arithmetic (x_i is in K_i); beyond a small slack report the stage.
+      res.status = ToppraStatus::kInfeasibleAtStage;
+      res.stage = static_cast<int>(i);
+      return res;
+    }
+    ws.x_[i + 1] = std::clamp(x + two_delta * u, 0.0, ws.hi_[i + 1]);
+  }
+  ws.x_[N - 1] = 0.0;  // end at rest
+
+  // ---- guard between gridpoints ----
+  // On interval i the path is one cubic (knots are gridpoints), so with tau = s - s_i, x(tau) = x_i + 2 u tau and
+  // gamma = (q''_{i+1} - q''_i) / ds, the normalized acceleration q'(s) u + q''(s) x(s) is the quadratic
+  //   c0 + c1 tau + c2 tau^2,  c0 = alpha u + beta x_i,  c1 = 3 beta u + gamma x_i,  c2 = 5/2 gamma u,
+  // whose maximum is at an end (within limits by construction) or at its vertex. Velocity^2 = q'(s)^2 x(s) is
+  // checked at tau = ds/4, ds/2, 3ds/4. A uniform time scaling by k (sdot / k, u / k^2) then brings the worst
+  // ratio back to 1: velocities scale by 1/k, accelerations by 1/k^2.
+  double worst_acc = 1.0;
+  double worst_vel2 = 1.0;
+  if (settings_.guard_between_gridpoints) {
+    double a2v[kMaxDof];  // (a_j / v_j)^2: converts (q'/a)^2 into (q'/v)^2
+    for (int j = 0; j < n; ++j) a2v[j] = 1.0 / (inv_a[j] * inv_a[j] * v2[j]);
+    for (std::size_t i = 0; i + 1 < N; ++i) {
+      const double ds = ws.s_[i + 1] - ws.s_[i];
+      const double x = ws.x_[i];
+      const double u = (ws.x_[i + 1] - x) / (2.0 * ds);
+      const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
+      const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
+      const double* be1 = be + n;
+      for (int j = 0; j < n; ++j) {
+        const double gamma = (be1[j] - be[j]) / ds;
+        const double c1 = 3.0 * be[j] * u + gamma * x;
+        const double c2 = 2.5 * gamma * u;
+        const double c0 = al[j] * u + be[j] * x;
+        if (!interp) worst_acc = std::max(worst_acc, std::abs(c0 + ds * (c1 + ds * c2)));  // right end unchecked
+        if (c2 != 0.0) {
+          const double tau = -c1 / (2.0 * c2);
+          if (tau > 0.0 && tau < ds) worst_acc = std::max(worst_acc, std::abs(c0 + tau * (c1 + tau * c2)));
+        }
+        for (const double f : {0.25, 0.5, 0.75}) {
+          const double tau = f * ds;
+          const double dq = al[j] + tau * (be[j] + 0.5 * gamma * tau);  // q'/a at s_i + tau
+          worst_vel2 = std::max(worst_vel2, dq * dq * a2v[j] * (x + 2.0 * u * tau));
+        }
+      }
+    }
+  }
+  const double scale = std::max(std::sqrt(worst_vel2), std::sqrt(worst_acc));
+  res.time_scale = scale;
+  res.guard_velocity_ratio = std::sqrt(worst_vel2);
+  res.guard_acceleration_ratio = worst_acc;
+  if (scale > 1.0) {
+    const double inv2 = 1.0 / (scale * scale);
+    for (std::size_t i = 0; i < N; ++i) ws.x_[i] *= inv2;
+  }
+
+  // ---- time parameterization: constant u on each interval ----
+  for (std::size_t i = 0; i < N; ++i) ws.sdot_[i] = std::sqrt(std::max(0.0, ws.x_[i]));
+  ws.t_[0] = 0.0;
+  for (std::size_t i = 0; i + 1 < N; ++i) {
+    const double ds = ws.s_[i + 1] - ws.s_[i];
+    const double v = ws.sdot_[i] + ws.sdot_[i + 1];
+    if (!(v > 0.0)) {
+      res.status = ToppraStatus::kStalledAtStage;
+      res.stage = static_cast<int>(i);
+      return res;
+    }
+    ws.t_[i + 1] = ws.t_[i] + 2.0 * ds / v;
+    ws.u_[i] = (ws.x_[i + 1] - ws.x_[i]) / (2.0 * ds);
+  }
+  ws.u_[N - 1] = 0.0;
+
+  res.status = ToppraStatus::kOk;
+  res.duration = ws.t_[N - 1];
+  return res;
+}
+
+}  // namespace duet
