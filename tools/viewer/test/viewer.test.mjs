@@ -1,0 +1,232 @@
+#!/usr/bin/env node
+// Browser test of the viewer: builds the template, fills it with a data JSON (default: the committed
+// sample), opens the page in headless Chromium (playwright-core, system browser) and checks behaviour
+// through window.duetViewer and the DOM. Also saves a screenshot.
+//
+// Usage: node test/viewer.test.mjs [data.json] [out.html] [--screenshot out.png] [--template tpl.html]
+//   data.json     viewer data (default: test/sample_data.json)
+//   out.html      where the filled page is written (default: <tmp>/duet_viewer_test/viewer_test.html)
+//   --screenshot  PNG path (default: $DUET_VIEWER_SCREENSHOT, else viewer_screenshot.png next to out.html)
+//   --template    use an already built template instead of building one
+// Environment: DUET_CHROMIUM = browser executable (default /usr/bin/chromium).
+import { after, before, test } from 'node:test';
+import assert from 'node:assert/strict';
+import { existsSync } from 'node:fs';
+import { mkdir, readFile, writeFile } from 'node:fs/promises';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+import { parseArgs } from 'node:util';
+import { chromium } from 'playwright-core';
+import { buildTemplateText, fillTemplate } from '../build.mjs';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const { values: opts, positionals } = parseArgs({
+  allowPositionals: true,
+  options: { screenshot: { type: 'string' }, template: { type: 'string' } },
+});
+const dataPath = path.resolve(positionals[0] || path.join(here, 'sample_data.json'));
+const htmlPath = path.resolve(positionals[1] || path.join(os.tmpdir(), 'duet_viewer_test', 'viewer_test.html'));
+const shotPath = path.resolve(opts.screenshot || process.env.DUET_VIEWER_SCREENSHOT || path.join(path.dirname(htmlPath), 'viewer_screenshot.png'));
+const chromiumPath = process.env.DUET_CHROMIUM || '/usr/bin/chromium';
+const kLaunchArgs = [
+  '--headless',
+  '--no-sandbox',
+  '--disable-gpu',
+  '--disable-quic',
+  '--no-first-run',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+  '--enable-unsafe-swiftshader', // software WebGL without a GPU (newer Chromium asks for this explicitly)
+];
+
+let browser;
+let page;
+let data;
+let templateText;
+const consoleErrors = [];
+const foreignRequests = [];
+
+before(async () => {
+  assert.ok(existsSync(chromiumPath), `no browser at ${chromiumPath} (set DUET_CHROMIUM)`);
+  const jsonText = await readFile(dataPath, 'utf8');
+  data = JSON.parse(jsonText);
+  templateText = opts.template ? await readFile(opts.template, 'utf8') : await buildTemplateText();
+  await mkdir(path.dirname(htmlPath), { recursive: true });
+  await writeFile(htmlPath, fillTemplate(templateText, jsonText));
+
+  browser = await chromium.launch({ executablePath: chromiumPath, args: kLaunchArgs, timeout: 20000 });
+  page = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+  page.on('console', (m) => {
+    if (m.type() === 'error') consoleErrors.push(m.text());
+  });
+  page.on('pageerror', (e) => consoleErrors.push(`uncaught: ${e.message}`));
+  page.on('request', (r) => {
+    if (!/^(file|data|blob):/.test(r.url())) foreignRequests.push(r.url());
+  });
+  await page.goto(pathToFileURL(htmlPath).href, { waitUntil: 'load' });
+  await page.waitForFunction(() => window.duetViewer && window.duetViewer.ready, null, { timeout: 10000 });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+});
+
+const nextFrames = () => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+
+test('the page loads without console errors or network requests and has WebGL', async () => {
+  await nextFrames();
+  assert.deepEqual(consoleErrors, []);
+  assert.deepEqual(foreignRequests, []);
+  assert.equal(await page.evaluate(() => window.duetViewer.webgl), true);
+  assert.deepEqual(await page.evaluate(() => window.duetViewer.warnings()), []);
+});
+
+test('playing advances the time and pausing stops it', async () => {
+  const [t0, t1] = await page.evaluate(() => window.duetViewer.duration());
+  assert.ok(t1 > t0, 'the data has a time span');
+  await page.evaluate(() => {
+    window.duetViewer.pause();
+    window.duetViewer.setTime(window.duetViewer.duration()[0]);
+    window.duetViewer.play();
+  });
+  await page.waitForFunction((t) => window.duetViewer.time() > t + 0.05, t0, { timeout: 5000 });
+  await page.evaluate(() => window.duetViewer.pause());
+  const paused = await page.evaluate(() => window.duetViewer.time());
+  await page.waitForTimeout(200);
+  assert.equal(await page.evaluate(() => window.duetViewer.time()), paused);
+  assert.equal(await page.evaluate(() => window.duetViewer.playing()), false);
+});
+
+test('moving the scrubber moves the arms and the time', async () => {
+  const moving = data.bodies.filter((b) => ['leader', 'follower', 'gripper_leader', 'gripper_follower'].includes(b.group)).map((b) => b.name);
+  assert.ok(moving.length > 0, 'the data has arm bodies');
+  const scrub = (fraction) =>
+    page.evaluate(
+      ({ fraction, names }) => {
+        const s = document.getElementById('scrubber');
+        const lo = Number(s.min);
+        const hi = Number(s.max);
+        s.value = String(lo + fraction * (hi - lo));
+        s.dispatchEvent(new Event('input', { bubbles: true }));
+        return { value: Number(s.value), time: window.duetViewer.time(), positions: names.map((n) => window.duetViewer.bodyPosition(n)) };
+      },
+      { fraction, names: moving },
+    );
+  const a = await scrub(0);
+  const b = await scrub(0.5);
+  assert.ok(Math.abs(a.time - a.value) < 1e-9 && Math.abs(b.time - b.value) < 1e-9, 'time follows the scrubber');
+  assert.ok(b.time > a.time);
+  let maxMove = 0;
+  a.positions.forEach((p, i) => {
+    assert.ok(Array.isArray(p) && p.length === 3, `bodyPosition(${moving[i]})`);
+    maxMove = Math.max(maxMove, Math.hypot(...p.map((v, k) => v - b.positions[i][k])));
+  });
+  assert.ok(maxMove > 1e-3, `an arm body moved (max displacement ${maxMove} m)`);
+});
+
+test('clicking a plot seeks to that time and moves the scrubber', async () => {
+  const names = await page.evaluate(() => window.duetViewer.plotNames());
+  if (!names.length) return;
+  const canvas = page.locator(`#plot-${names[0]} canvas`);
+  const box = await canvas.boundingBox();
+  const before = await page.evaluate(() => window.duetViewer.time());
+  await canvas.click({ position: { x: box.width * 0.8, y: box.height / 2 } });
+  const after = await page.evaluate(() => ({ t: window.duetViewer.time(), s: Number(document.getElementById('scrubber').value) }));
+  assert.notEqual(after.t, before);
+  assert.ok(Math.abs(after.t - after.s) < 1e-9);
+});
+
+test('the plots have one series per joint and two residual series', async () => {
+  const p = data.plots || {};
+  const nj = Array.isArray(p.joint_names) ? p.joint_names.length : 0;
+  const count = (n) => page.evaluate((name) => window.duetViewer.seriesCount(name), n);
+  for (const key of ['positions', 'velocities', 'accelerations']) {
+    assert.equal(await count(key), p[key] ? nj : 0, key);
+  }
+  const nres = (p.residual_position ? 1 : 0) + (p.residual_rotation ? 1 : 0);
+  assert.equal(await count('residual'), nres);
+  if (data === null || !data.plots) return;
+  assert.ok(nj > 0);
+});
+
+test('the screenshot is not blank', async () => {
+  await page.evaluate(() => {
+    const d = window.duetViewer.duration();
+    window.duetViewer.setTime(d[0] + 0.4 * (d[1] - d[0]));
+  });
+  await nextFrames();
+  await mkdir(path.dirname(shotPath), { recursive: true });
+  const full = await page.screenshot({ path: shotPath, fullPage: true });
+  const view = await page.locator('#view3d').screenshot();
+  const probe = await browser.newPage();
+  const distinct = (png) =>
+    probe.evaluate(async (b64) => {
+      const img = new Image();
+      img.src = `data:image/png;base64,${b64}`;
+      await img.decode();
+      const c = document.createElement('canvas');
+      c.width = img.width;
+      c.height = img.height;
+      const g = c.getContext('2d');
+      g.drawImage(img, 0, 0);
+      const px = g.getImageData(0, 0, c.width, c.height).data;
+      const set = new Set();
+      for (let i = 0; i < px.length; i += 4) set.add((px[i] << 16) | (px[i + 1] << 8) | px[i + 2]);
+      return set.size;
+    }, png.toString('base64'));
+  const nFull = await distinct(full);
+  const nView = await distinct(view);
+  await probe.close();
+  console.log(`# screenshot ${shotPath}: ${nFull} distinct colours (3-D view alone: ${nView})`);
+  assert.ok(nView > 200, `3-D view has ${nView} distinct colours`);
+  assert.ok(nFull > 500, `page has ${nFull} distinct colours`);
+  assert.deepEqual(consoleErrors, [], 'no console errors during the whole run');
+});
+
+test('the bare template and partial or malformed data load without errors', async () => {
+  const body = { name: 'b</script>', group: 'leader', shapes: [{ type: 'box', size: [0.1, 0.1, 0.1] }] };
+  const cases = {
+    bare: null,
+    bodies_only: { bodies: [body] },
+    malformed: {
+      summary: { status: 'failed' },
+      bodies: [body, 7, { name: 'm', group: 'nonsense', shapes: [{ type: 'mesh', vertices: [0, 0, 0], faces: [0, 1, 2] }, { type: 'torus' }] }],
+      frames: { time: [0, 1, 2], poses: [[[0, 0, 0, 1, 0, 0, 0]], [null, 'x'], []] },
+      ee_paths: { left: [[0, 0, 0], [1, 1, 1]], right: 'nope' },
+      plots: { time: [0, 1, 2], joint_names: ['a', 'b'], positions: [[0, 1], [1, 2], [2, null]], velocities: [[1]], residual_position: [0, 1e-12, 1e-13] },
+    },
+  };
+  const dir = path.dirname(htmlPath);
+  for (const [name, value] of Object.entries(cases)) {
+    const file = path.join(dir, `viewer_case_${name}.html`);
+    await writeFile(file, value === null ? templateText : fillTemplate(templateText, JSON.stringify(value)));
+    const p = await browser.newPage({ viewport: { width: 900, height: 700 } });
+    const errors = [];
+    p.on('console', (m) => m.type() === 'error' && errors.push(m.text()));
+    p.on('pageerror', (e) => errors.push(`uncaught: ${e.message}`));
+    await p.goto(pathToFileURL(file).href, { waitUntil: 'load' });
+    await p.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    if (value === null) {
+      assert.equal(await p.locator('#load').isVisible(), true, 'bare template offers to open a file');
+    } else {
+      const hook = await p.evaluate(() => ({
+        ready: window.duetViewer.ready,
+        pos: window.duetViewer.bodyPosition('b</script>'),
+        positions: window.duetViewer.seriesCount('positions'),
+        velocities: window.duetViewer.seriesCount('velocities'),
+        residual: window.duetViewer.seriesCount('residual'),
+        warnings: window.duetViewer.warnings().length,
+      }));
+      assert.equal(hook.ready, true, name);
+      assert.deepEqual(hook.pos, [0, 0, 0], `${name}: body with a hostile name is found`);
+      if (name === 'malformed') {
+        assert.deepEqual([hook.positions, hook.velocities, hook.residual], [2, 0, 1]);
+        assert.ok(hook.warnings >= 5, `malformed parts are reported (${hook.warnings} warnings)`);
+      }
+    }
+    await p.close();
+    assert.deepEqual(errors, [], `${name}: no console errors`);
+  }
+});
