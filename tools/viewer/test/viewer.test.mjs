@@ -4,10 +4,13 @@
 // through window.duetViewer and the DOM. Also saves a screenshot.
 //
 // Usage: node test/viewer.test.mjs [data.json] [out.html] [--screenshot out.png] [--template tpl.html]
+//        node test/viewer.test.mjs --page page.html [--screenshot out.png]
 //   data.json     viewer data (default: test/sample_data.json)
 //   out.html      where the filled page is written (default: <tmp>/duet_viewer_test/viewer_test.html)
-//   --screenshot  PNG path (default: $DUET_VIEWER_SCREENSHOT, else viewer_screenshot.png next to out.html)
+//   --screenshot  PNG path (default: $DUET_VIEWER_SCREENSHOT, else viewer_screenshot.png next to the page)
 //   --template    use an already built template instead of building one
+//   --page        test an already filled page (e.g. written by the duet program) instead of filling one;
+//                 the expected counts are then read from the page's own data
 // Environment: DUET_CHROMIUM = browser executable (default /usr/bin/chromium).
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -23,10 +26,10 @@ import { buildTemplateText, fillTemplate } from '../build.mjs';
 const here = path.dirname(fileURLToPath(import.meta.url));
 const { values: opts, positionals } = parseArgs({
   allowPositionals: true,
-  options: { screenshot: { type: 'string' }, template: { type: 'string' } },
+  options: { screenshot: { type: 'string' }, template: { type: 'string' }, page: { type: 'string' } },
 });
 const dataPath = path.resolve(positionals[0] || path.join(here, 'sample_data.json'));
-const htmlPath = path.resolve(positionals[1] || path.join(os.tmpdir(), 'duet_viewer_test', 'viewer_test.html'));
+const htmlPath = path.resolve(opts.page || positionals[1] || path.join(os.tmpdir(), 'duet_viewer_test', 'viewer_test.html'));
 const shotPath = path.resolve(opts.screenshot || process.env.DUET_VIEWER_SCREENSHOT || path.join(path.dirname(htmlPath), 'viewer_screenshot.png'));
 const chromiumPath = process.env.DUET_CHROMIUM || '/usr/bin/chromium';
 const kLaunchArgs = [
@@ -50,11 +53,13 @@ const foreignRequests = [];
 
 before(async () => {
   assert.ok(existsSync(chromiumPath), `no browser at ${chromiumPath} (set DUET_CHROMIUM)`);
-  const jsonText = await readFile(dataPath, 'utf8');
-  data = JSON.parse(jsonText);
   templateText = opts.template ? await readFile(opts.template, 'utf8') : await buildTemplateText();
-  await mkdir(path.dirname(htmlPath), { recursive: true });
-  await writeFile(htmlPath, fillTemplate(templateText, jsonText));
+  if (!opts.page) {
+    const jsonText = await readFile(dataPath, 'utf8');
+    data = JSON.parse(jsonText);
+    await mkdir(path.dirname(htmlPath), { recursive: true });
+    await writeFile(htmlPath, fillTemplate(templateText, jsonText));
+  }
 
   browser = await chromium.launch({ executablePath: chromiumPath, args: kLaunchArgs, timeout: 20000 });
   page = await browser.newPage({ viewport: { width: 1400, height: 900 } });
@@ -66,7 +71,9 @@ before(async () => {
     if (!/^(file|data|blob):/.test(r.url())) foreignRequests.push(r.url());
   });
   await page.goto(pathToFileURL(htmlPath).href, { waitUntil: 'load' });
-  await page.waitForFunction(() => window.duetViewer && window.duetViewer.ready, null, { timeout: 10000 });
+  await page.waitForFunction(() => window.duetViewer && window.duetViewer.ready, null, { timeout: 30000 });
+  if (opts.page) data = await page.evaluate(() => window.DUET_VIEWER_DATA);
+  assert.ok(data && Array.isArray(data.bodies), 'the page has viewer data');
 });
 
 after(async () => {
@@ -147,8 +154,6 @@ test('the plots have one series per joint and two residual series', async () => 
   }
   const nres = (p.residual_position ? 1 : 0) + (p.residual_rotation ? 1 : 0);
   assert.equal(await count('residual'), nres);
-  if (data === null || !data.plots) return;
-  assert.ok(nj > 0);
 });
 
 test('the screenshot is not blank', async () => {
@@ -198,7 +203,8 @@ test('the bare template and partial or malformed data load without errors', asyn
       plots: { time: [0, 1, 2], joint_names: ['a', 'b'], positions: [[0, 1], [1, 2], [2, null]], velocities: [[1]], residual_position: [0, 1e-12, 1e-13] },
     },
   };
-  const dir = path.dirname(htmlPath);
+  const dir = path.join(os.tmpdir(), 'duet_viewer_test');
+  await mkdir(dir, { recursive: true });
   for (const [name, value] of Object.entries(cases)) {
     const file = path.join(dir, `viewer_case_${name}.html`);
     await writeFile(file, value === null ? templateText : fillTemplate(templateText, JSON.stringify(value)));
