@@ -1,0 +1,135 @@
+// Collision checking of a bimanual state (FK of both arms included): CollisionWorld::isValid over pre-generated
+// seeded random states, half collision-free and half colliding (when a setup has too few of one kind, the
+// buffer holds what 200k draws gave; the counter `collision_fraction` reports the actual mix).
+//   BM_CollisionCheck/<setup>/<scene>     the module's checker (pre-tests, own narrow phase, early exit)
+//   BM_CollisionCheckFcl/<setup>/<scene>  the plain-FCL baseline (same candidate pairs and order, FCL AABB
+//                                         pre-test, fcl::collide with libccd, Convexd hulls)
+// UR5 and Gen3 carry their T1 held object (attached to the left tool); the iiwa shelves setup has none.
+// Run: build-col/benchmarks/duet_benchmarks --benchmark_filter=Collision --benchmark_repetitions=5
+//      --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "duet/collision/collision_world.hpp"
+#include "duet/collision/fcl_reference.hpp"
+#include "duet/collision/scene.hpp"
+#include "duet/kinematics/setup.hpp"
+
+namespace {
+
+constexpr std::size_t kStatesPerKind = 512;
+constexpr int kMaxDraws = 200000;
+
+struct CollisionBench {
+  duet::BimanualSetup setup;
+  duet::Scene scene;
+  std::unique_ptr<duet::CollisionWorld> world;
+  std::vector<std::pair<duet::VectorX, duet::VectorX>> states;
+  double collision_fraction = 0.0;
+};
+
+std::shared_ptr<CollisionBench> makeBench(const std::string& setup_name, const std::string& scene_name,
+                                          const std::string& held) {
+  auto b = std::make_shared<CollisionBench>();
+  const std::string dir = DUET_ROBOTS_DIR;
+  auto s = duet::loadBimanualSetup(dir + "/setups/" + setup_name + ".json");
+  auto sc = duet::loadScene(dir + "/scenes/" + scene_name + ".json");
+  if (!s.ok() || !sc.ok()) return nullptr;
+  b->setup = std::move(s).value();
+  b->scene = std::move(sc).value();
+  duet::CollisionWorldOptions options;
+  options.held_transform = held;
+  auto w = duet::CollisionWorld::create(b->setup, b->scene, options);
+  if (!w.ok()) return nullptr;
+  b->world = std::make_unique<duet::CollisionWorld>(std::move(w).value());
+  duet::CollisionContext ctx(*b->world);
+  std::mt19937_64 rng(777);
+  std::vector<std::pair<duet::VectorX, duet::VectorX>> valid, invalid;
+  auto draw = [&](const duet::RobotModel& m) {
+    duet::VectorX q(m.dof());
+    for (int j = 0; j < m.dof(); ++j)
+      q[j] = std::uniform_real_distribution<double>(m.samplingLower()[j], m.samplingUpper()[j])(rng);
+    return q;
+  };
+  for (int i = 0; i < kMaxDraws && (valid.size() < kStatesPerKind || invalid.size() < kStatesPerKind); ++i) {
+    duet::VectorX ql = draw(*b->setup.arms[0].model);
+    duet::VectorX qr = draw(*b->setup.arms[1].model);
+    auto& bucket = b->world->isValid(ql, qr, ctx) ? valid : invalid;
+    if (bucket.size() < kStatesPerKind) bucket.emplace_back(ql, qr);
+  }
+  b->states = valid;
+  b->states.insert(b->states.end(), invalid.begin(), invalid.end());
+  std::shuffle(b->states.begin(), b->states.end(), rng);
+  b->collision_fraction = static_cast<double>(invalid.size()) / static_cast<double>(b->states.size());
+  return b;
+}
+
+void bmCheck(benchmark::State& state, std::shared_ptr<CollisionBench> b) {
+  if (!b) {
+    state.SkipWithError("cannot load setup/scene");
+    return;
+  }
+  duet::CollisionContext ctx(*b->world);
+  std::size_t i = 0;
+  int collisions = 0;
+  for (auto _ : state) {
+    const auto& s = b->states[i];
+    const bool v = b->world->isValid(s.first, s.second, ctx);
+    collisions += v ? 0 : 1;
+    benchmark::DoNotOptimize(v);
+    i = (i + 1) % b->states.size();
+  }
+  state.counters["collision_fraction"] = b->collision_fraction;
+  state.counters["pairs"] = static_cast<double>(b->world->candidatePairs().size());
+  benchmark::DoNotOptimize(collisions);
+}
+
+void bmCheckFcl(benchmark::State& state, std::shared_ptr<CollisionBench> b) {
+  if (!b) {
+    state.SkipWithError("cannot load setup/scene");
+    return;
+  }
+  duet::FclReferenceChecker fcl(*b->world);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& s = b->states[i];
+    benchmark::DoNotOptimize(fcl.isValidBaseline(s.first, s.second));
+    i = (i + 1) % b->states.size();
+  }
+  state.counters["collision_fraction"] = b->collision_fraction;
+}
+
+struct Registration {
+  Registration() {
+    const struct {
+      const char* setup;
+      const char* scene;
+      const char* held;
+    } cases[] = {{"dual_ur5", "ur5_none", "T1"},        {"dual_ur5", "ur5_sparse", "T1"},
+                 {"dual_ur5", "ur5_dense", "T1"},       {"dual_gen3", "gen3_none", "T1"},
+                 {"dual_gen3", "gen3_sparse", "T1"},    {"dual_gen3", "gen3_dense", "T1"},
+                 {"dual_iiwa14_shelves", "iiwa_shelves", ""}};
+    for (const auto& c : cases) {
+      // Loaded lazily on first use so that filtering other benchmarks costs nothing.
+      auto holder = std::make_shared<std::shared_ptr<CollisionBench>>();
+      const std::string setup = c.setup, scene = c.scene, held = c.held;
+      auto get = [holder, setup, scene, held]() {
+        if (!*holder) *holder = makeBench(setup, scene, held);
+        return *holder;
+      };
+      const std::string suffix = setup.substr(0, setup.find("_shelves")) + "/" + scene;
+      benchmark::RegisterBenchmark(("BM_CollisionCheck/" + suffix).c_str(),
+                                   [get](benchmark::State& st) { bmCheck(st, get()); });
+      benchmark::RegisterBenchmark(("BM_CollisionCheckFcl/" + suffix).c_str(),
+                                   [get](benchmark::State& st) { bmCheckFcl(st, get()); });
+    }
+  }
+};
+const Registration kRegistration;
+
+}  // namespace

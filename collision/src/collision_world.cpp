@@ -1,0 +1,567 @@
+#include "duet/collision/collision_world.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <limits>
+#include <optional>
+#include <cassert>
+#include <cmath>
+#include <map>
+#include <random>
+#include <stdexcept>
+
+#include "duet/collision/mesh.hpp"
+#include "narrowphase.hpp"
+
+namespace duet {
+
+const char* to_string(PairClass c) {
+  switch (c) {
+    case PairClass::kScene: return "scene";
+    case PairClass::kArmArm: return "arm-arm";
+    case PairClass::kObject: return "object";
+    case PairClass::kSelf: return "self";
+  }
+  return "?";
+}
+
+const char* to_string(BodyKind k) {
+  switch (k) {
+    case BodyKind::kLink: return "link";
+    case BodyKind::kGripper: return "gripper";
+    case BodyKind::kObject: return "object";
+    case BodyKind::kObstacle: return "obstacle";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr const char* kArmPrefix[2] = {"left/", "right/"};
+
+// Order of pair classes before the empirical ordering (and for pairs that never collided in the samples).
+int classRank(PairClass c) {
+  switch (c) {
+    case PairClass::kScene: return 0;
+    case PairClass::kArmArm: return 1;
+    case PairClass::kObject: return 2;
+    case PairClass::kSelf: return 3;
+  }
+  return 4;
+}
+
+}  // namespace
+
+CollisionContext::CollisionContext(const CollisionWorld& world) : world_(&world) {
+  for (int a = 0; a < 2; ++a)
+    X_BL_[a].assign(static_cast<std::size_t>(world.setup_->arms[a].model->numLinks()), Eigen::Isometry3d::Identity());
+  poses_.resize(world.shapes_.size());
+  for (std::size_t i = 0; i < world.shapes_.size(); ++i) {
+    const CollisionShape& s = world.shapes_[i];
+    ShapePose& P = poses_[i];
+    P.R = s.X_PS.linear();
+    P.p = s.X_PS.translation();
+    P.c = P.R * s.bound_center + P.p;
+  }
+}
+
+int CollisionWorld::bodyIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < bodies_.size(); ++i)
+    if (bodies_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+Expected<CollisionWorld> CollisionWorld::create(const BimanualSetup& setup, const Scene& scene,
+                                                const CollisionWorldOptions& options) {
+  if (!std::isfinite(options.padding) || options.padding < 0.0)
+    throw std::invalid_argument("CollisionWorldOptions::padding must be finite and >= 0, got " +
+                                std::to_string(options.padding));
+  for (int a = 0; a < 2; ++a)
+    if (!setup.arms[a].model) throw std::invalid_argument("CollisionWorld::create: setup arm without a model");
+  CollisionWorld w;
+  w.setup_ = std::make_shared<const BimanualSetup>(setup);
+  w.padding_ = options.padding;
+
+  // Meshes are shared between the two arms (same URDF): hull each file once.
+  std::map<std::pair<std::string, std::array<double, 3>>, std::pair<int, int>> hull_cache;  // -> (vbegin, tbegin)
+  std::map<std::pair<std::string, std::array<double, 3>>, std::pair<int, int>> hull_counts;
+
+  std::optional<LoadError> error;
+  auto addShape = [&](const PlacedShape& ps, int body, int arm, int link, const Eigen::Isometry3d& X_PS) -> bool {
+    CollisionShape s;
+    s.body = body;
+    s.name = ps.name;
+    s.arm = arm;
+    s.link = link;
+    s.X_PS = X_PS;
+    switch (ps.shape.type) {
+      case Shape::Type::kBox:
+        s.kind = CollisionShape::Kind::kBox;
+        s.half_extents = 0.5 * ps.shape.box_size;
+        s.box_half = s.half_extents;
+        s.bound_radius = s.half_extents.norm();
+        break;
+      case Shape::Type::kSphere:
+        s.kind = CollisionShape::Kind::kSphere;
+        s.radius = ps.shape.radius;
+        s.box_half = Eigen::Vector3d::Constant(s.radius);
+        s.bound_radius = s.radius;
+        break;
+      case Shape::Type::kCylinder:
+        s.kind = CollisionShape::Kind::kCylinder;
+        s.radius = ps.shape.radius;
+        s.half_length = 0.5 * ps.shape.length;
+        s.box_half = Eigen::Vector3d(s.radius, s.radius, s.half_length);
+        s.bound_radius = std::hypot(s.radius, s.half_length);
+        break;
+      case Shape::Type::kMesh: {
+        s.kind = CollisionShape::Kind::kHull;
+        const auto key = std::make_pair(ps.shape.mesh_file, std::array<double, 3>{ps.shape.mesh_scale.x(),
+                                                                                 ps.shape.mesh_scale.y(),
+                                                                                 ps.shape.mesh_scale.z()});
+        auto it = hull_cache.find(key);
+        if (it == hull_cache.end()) {
+          auto mesh = loadMesh(ps.shape.mesh_file, ps.shape.mesh_scale);
+          if (!mesh.ok()) {
+            error = mesh.error();
+            return false;
+          }
+          auto hull = convexHull(mesh.value().vertices, ps.shape.mesh_file);
+          if (!hull.ok()) {
+            error = hull.error();
+            return false;
+          }
+          const int vb = static_cast<int>(w.hull_vertices_.size());
+          const int tb = static_cast<int>(w.hull_triangles_.size());
+          w.hull_vertices_.insert(w.hull_vertices_.end(), hull.value().vertices.begin(), hull.value().vertices.end());
+          w.hull_triangles_.insert(w.hull_triangles_.end(), hull.value().triangles.begin(), hull.value().triangles.end());
+          it = hull_cache.emplace(key, std::make_pair(vb, tb)).first;
+          hull_counts[key] = {static_cast<int>(hull.value().vertices.size()), static_cast<int>(hull.value().triangles.size())};
+        }
+        s.hull_begin = it->second.first;
+        s.tri_begin = it->second.second;
+        s.hull_count = hull_counts[key].first;
+        s.tri_count = hull_counts[key].second;
+        Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+        Eigen::Vector3d hi = -lo;
+        for (int i = 0; i < s.hull_count; ++i) {
+          lo = lo.cwiseMin(w.hull_vertices_[static_cast<std::size_t>(s.hull_begin + i)]);
+          hi = hi.cwiseMax(w.hull_vertices_[static_cast<std::size_t>(s.hull_begin + i)]);
+        }
+        s.box_center = 0.5 * (lo + hi);
+        s.box_half = 0.5 * (hi - lo);
+        s.bound_center = s.box_center;
+        for (int i = 0; i < s.hull_count; ++i)
+          s.bound_radius = std::max(s.bound_radius,
+                                    (w.hull_vertices_[static_cast<std::size_t>(s.hull_begin + i)] - s.bound_center).norm());
+        break;
+      }
+    }
+    w.shapes_.push_back(std::move(s));
+    return true;
+  };
+  auto addBody = [&](std::string name, BodyKind kind, int arm, int link, int joint) {
+    w.bodies_.push_back(CollisionBody{std::move(name), kind, arm, link, joint});
+    return static_cast<int>(w.bodies_.size()) - 1;
+  };
+
+  // Moving bodies, arm by arm: links, gripper, then (left arm only) the held object.
+  int object_body = -1;
+  int gripper_body[2] = {-1, -1};
+  const NamedTransform* held = nullptr;
+  if (!options.held_transform.empty()) {
+    held = setup.transform(options.held_transform);
+    if (held == nullptr)
+      return LoadError{setup.file, "transforms", options.held_transform, "unknown transform name for the held object"};
+  }
+  for (int a = 0; a < 2; ++a) {
+    const ArmSetup& arm = setup.arms[a];
+    const RobotModel& model = *arm.model;
+    for (int l = 0; l < model.numLinks(); ++l) {
+      const LinkInfo& L = model.links()[static_cast<std::size_t>(l)];
+      if (L.collision.empty()) continue;
+      const int b = addBody(kArmPrefix[a] + L.name, BodyKind::kLink, a, l, L.joint);
+      for (const PlacedShape& ps : L.collision)
+        if (!addShape(ps, b, a, l, ps.X_PS)) return *error;
+    }
+    const int ee_joint = model.links()[static_cast<std::size_t>(arm.ee_link)].joint;
+    if (!arm.gripper.empty()) {
+      gripper_body[a] = addBody(std::string(kArmPrefix[a]) + "gripper", BodyKind::kGripper, a, arm.ee_link, ee_joint);
+      for (const PlacedShape& ps : arm.gripper)
+        if (!addShape(ps, gripper_body[a], a, arm.ee_link, ps.X_PS)) return *error;
+    }
+    if (a == 0 && held != nullptr && !held->held_object.empty()) {
+      object_body = addBody("object", BodyKind::kObject, 0, arm.ee_link, ee_joint);
+      for (const PlacedShape& ps : held->held_object)
+        if (!addShape(ps, object_body, 0, arm.ee_link, arm.X_EeT * ps.X_PS)) return *error;
+    }
+  }
+  w.num_static_begin_ = static_cast<int>(w.shapes_.size());
+  for (const PlacedShape& ps : scene.obstacles) {
+    const int b = addBody("scene/" + ps.name, BodyKind::kObstacle, -1, -1, -1);
+    if (!addShape(ps, b, -1, -1, ps.X_PS)) return *error;
+  }
+  if (w.shapes_.size() > 65535) return LoadError{scene.file, "obstacles", std::to_string(w.shapes_.size()), "too many shapes"};
+
+  for (int a = 0; a < 2; ++a) {
+    for (int i = 0; i < w.num_static_begin_; ++i)
+      if (w.shapes_[static_cast<std::size_t>(i)].arm == a) w.moving_[a].emplace_back(i, w.shapes_[static_cast<std::size_t>(i)].link);
+    std::stable_sort(w.moving_[a].begin(), w.moving_[a].end(), [](auto x, auto y) { return x.second < y.second; });
+  }
+
+  // Allowed-collision matrix: structural rules, then the setup's pairs.
+  const std::size_t nb = w.bodies_.size();
+  w.allowed_.assign(nb * nb, 0);
+  auto ruleAllows = [&](const CollisionBody& x, const CollisionBody& y) {
+    if (x.kind == BodyKind::kObstacle && y.kind == BodyKind::kObstacle) return true;
+    if (x.kind == BodyKind::kObstacle || y.kind == BodyKind::kObstacle) {
+      const CollisionBody& other = x.kind == BodyKind::kObstacle ? y : x;
+      return other.kind == BodyKind::kLink && other.joint == -1;  // base links are welded to the world
+    }
+    if (x.kind == BodyKind::kObject || y.kind == BodyKind::kObject) {
+      const CollisionBody& other = x.kind == BodyKind::kObject ? y : x;
+      if (other.kind == BodyKind::kGripper) return true;
+      const int ee_joint = setup.arms[other.arm].model->links()[static_cast<std::size_t>(setup.arms[other.arm].ee_link)].joint;
+      return other.joint == ee_joint;  // the ee links (and what is welded to them) hold the object
+    }
+    if (x.arm == y.arm) return std::abs(x.joint - y.joint) <= 1;  // welded or joint-adjacent
+    return false;
+  };
+  for (std::size_t i = 0; i < nb; ++i)
+    for (std::size_t j = 0; j < nb; ++j)
+      w.allowed_[i * nb + j] = (i == j || ruleAllows(w.bodies_[i], w.bodies_[j])) ? 1 : 0;
+
+  // Resolves one allowed_collisions name to a body index (-1: a valid name without geometry here).
+  auto resolve = [&](const std::string& name, const std::string& field, int& body) -> std::optional<LoadError> {
+    body = -1;
+    if (name == "object") {
+      body = object_body;
+      return std::nullopt;
+    }
+    for (int a = 0; a < 2; ++a) {
+      const std::string prefix = kArmPrefix[a];
+      if (name.rfind(prefix, 0) == 0) {
+        const std::string rest = name.substr(prefix.size());
+        if (rest == "gripper") {
+          body = gripper_body[a];
+          return std::nullopt;
+        }
+        if (setup.arms[a].model->linkIndex(rest) < 0)
+          return LoadError{setup.file, field, name, "unknown link of the " + std::string(a == 0 ? "left" : "right") + " arm"};
+        body = w.bodyIndex(name);
+        return std::nullopt;
+      }
+    }
+    if (name.rfind("scene/", 0) == 0) {
+      body = w.bodyIndex(name);
+      if (body < 0) return LoadError{setup.file, field, name, "no obstacle of that name in scene '" + scene.name + "'"};
+      return std::nullopt;
+    }
+    return LoadError{setup.file, field, name,
+                     "unknown collision body (expected left/<link>, right/<link>, left/gripper, right/gripper, object "
+                     "or scene/<obstacle>)"};
+  };
+  for (std::size_t k = 0; k < setup.allowed_collisions.size(); ++k) {
+    int bi = -1;
+    int bj = -1;
+    const std::string f = "allowed_collisions[" + std::to_string(k) + "]";
+    if (auto e = resolve(setup.allowed_collisions[k].first, f + "[0]", bi)) return *e;
+    if (auto e = resolve(setup.allowed_collisions[k].second, f + "[1]", bj)) return *e;
+    if (bi < 0 || bj < 0) continue;
+    w.allowed_[static_cast<std::size_t>(bi) * nb + static_cast<std::size_t>(bj)] = 1;
+    w.allowed_[static_cast<std::size_t>(bj) * nb + static_cast<std::size_t>(bi)] = 1;
+  }
+
+  // Flat candidate shape pairs.
+  std::vector<std::vector<int>> shapes_of(nb);
+  for (std::size_t i = 0; i < w.shapes_.size(); ++i) shapes_of[static_cast<std::size_t>(w.shapes_[i].body)].push_back(static_cast<int>(i));
+  using K = CollisionShape::Kind;
+  for (std::size_t bi = 0; bi < nb; ++bi) {
+    for (std::size_t bj = bi + 1; bj < nb; ++bj) {
+      if (w.allowed_[bi * nb + bj]) continue;
+      const CollisionBody& x = w.bodies_[bi];
+      const CollisionBody& y = w.bodies_[bj];
+      PairClass cls = PairClass::kSelf;
+      if (x.kind == BodyKind::kObstacle || y.kind == BodyKind::kObstacle) cls = PairClass::kScene;
+      else if (x.kind == BodyKind::kObject || y.kind == BodyKind::kObject) cls = PairClass::kObject;
+      else if (x.arm != y.arm) cls = PairClass::kArmArm;
+      for (int sa : shapes_of[bi]) {
+        for (int sb : shapes_of[bj]) {
+          CandidatePair p;
+          int a = sa;
+          int b = sb;
+          if (a >= w.num_static_begin_) std::swap(a, b);
+          p.a = static_cast<std::uint16_t>(a);
+          p.b = static_cast<std::uint16_t>(b);
+          p.cls = cls;
+          p.b_static = b >= w.num_static_begin_;
+          const CollisionShape& A = w.shapes_[static_cast<std::size_t>(a)];
+          const CollisionShape& B = w.shapes_[static_cast<std::size_t>(b)];
+          const double pad = w.padding_;
+          p.reach2 = p.b_static ? (A.bound_radius + pad) * (A.bound_radius + pad)
+                                : (A.bound_radius + B.bound_radius + pad) * (A.bound_radius + B.bound_radius + pad);
+          auto is = [](const CollisionShape& s, K k) { return s.kind == k; };
+          p.narrow = narrow::kGjk;
+          if (is(A, K::kSphere) && is(B, K::kSphere)) {
+            p.narrow = narrow::kSphereSphere;
+          } else if (is(A, K::kSphere) && is(B, K::kBox)) {
+            p.narrow = narrow::kSphereBox;
+          } else if (is(A, K::kBox) && is(B, K::kSphere)) {
+            p.narrow = narrow::kSphereBox;
+            p.swapped = true;
+          } else if (is(A, K::kSphere) && is(B, K::kCylinder)) {
+            p.narrow = narrow::kSphereCylinder;
+          } else if (is(A, K::kCylinder) && is(B, K::kSphere)) {
+            p.narrow = narrow::kSphereCylinder;
+            p.swapped = true;
+          }
+          w.pairs_.push_back(p);
+        }
+      }
+    }
+  }
+  std::stable_sort(w.pairs_.begin(), w.pairs_.end(),
+                   [](const CandidatePair& p, const CandidatePair& q) { return classRank(p.cls) < classRank(q.cls); });
+  if (options.ordering_samples > 0) w.orderPairs(options);
+  return w;
+}
+
+void CollisionWorld::orderPairs(const CollisionWorldOptions& options) {
+  // Greedy set cover over seeded random states: repeatedly take the pair that collides in the most states not yet
+  // covered by the pairs before it, so that isValid on a colliding state exits after few pairs. Pairs that never
+  // add coverage keep the static class order after the covering ones.
+  const int ns = options.ordering_samples;
+  const std::size_t words = (static_cast<std::size_t>(ns) + 63) / 64;
+  const std::size_t np = pairs_.size();
+  std::vector<std::uint64_t> hits(np * words, 0);
+  std::mt19937_64 rng(options.ordering_seed);
+  CollisionContext ctx(*this);
+  VectorX q[2];
+  for (int s = 0; s < ns; ++s) {
+    for (int a = 0; a < 2; ++a) {
+      const RobotModel& m = *setup_->arms[a].model;
+      q[a].resize(m.dof());
+      for (int j = 0; j < m.dof(); ++j) {
+        std::uniform_real_distribution<double> u(m.samplingLower()[j], m.samplingUpper()[j]);
+        q[a][j] = u(rng);
+      }
+    }
+    updatePoses(q[0], q[1], ctx);
+    for (std::size_t k = 0; k < np; ++k)
+      if (pairCollides(pairs_[k], ctx)) hits[k * words + static_cast<std::size_t>(s) / 64] |= std::uint64_t{1} << (s % 64);
+  }
+  std::vector<std::uint64_t> covered(words, 0);
+  std::vector<bool> taken(np, false);
+  std::vector<CandidatePair> ordered;
+  ordered.reserve(np);
+  for (;;) {
+    std::size_t best = np;
+    int best_gain = 0;
+    for (std::size_t k = 0; k < np; ++k) {
+      if (taken[k]) continue;
+      int gain = 0;
+      for (std::size_t wd = 0; wd < words; ++wd) gain += std::popcount(hits[k * words + wd] & ~covered[wd]);
+      if (gain > best_gain) {
+        best_gain = gain;
+        best = k;
+      }
+    }
+    if (best == np) break;
+    taken[best] = true;
+    ordered.push_back(pairs_[best]);
+    for (std::size_t wd = 0; wd < words; ++wd) covered[wd] |= hits[best * words + wd];
+  }
+  for (std::size_t k = 0; k < np; ++k)
+    if (!taken[k]) ordered.push_back(pairs_[k]);
+  pairs_ = std::move(ordered);
+}
+
+void CollisionWorld::updatePoses(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                                 CollisionContext& ctx) const {
+  assert(ctx.world_ == this && "CollisionContext made from another world");
+  for (int a = 0; a < 2; ++a) {
+    const ArmSetup& arm = setup_->arms[a];
+    const auto& q = a == 0 ? q_left : q_right;
+    assert(q.size() == arm.model->dof());
+    Eigen::Isometry3d* X_BL = ctx.X_BL_[a].data();
+    arm.model->forwardKinematicsAll(q, X_BL);
+    int current = -1;
+    Eigen::Matrix3d R_WL = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p_WL = Eigen::Vector3d::Zero();
+    for (const auto& [si, link] : moving_[a]) {
+      if (link != current) {
+        current = link;
+        R_WL.noalias() = arm.X_WB.linear() * X_BL[link].linear();
+        p_WL.noalias() = arm.X_WB.linear() * X_BL[link].translation();
+        p_WL += arm.X_WB.translation();
+      }
+      const CollisionShape& s = shapes_[static_cast<std::size_t>(si)];
+      CollisionContext::ShapePose& P = ctx.poses_[static_cast<std::size_t>(si)];
+      P.R.noalias() = R_WL * s.X_PS.linear();
+      P.p.noalias() = R_WL * s.X_PS.translation();
+      P.p += p_WL;
+      P.c.noalias() = P.R * s.bound_center;
+      P.c += P.p;
+    }
+  }
+}
+
+Eigen::Isometry3d CollisionWorld::shapePose(const CollisionContext& ctx, int i) const {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = ctx.poses_[static_cast<std::size_t>(i)].R;
+  X.translation() = ctx.poses_[static_cast<std::size_t>(i)].p;
+  return X;
+}
+
+bool CollisionWorld::pairCollides(const CandidatePair& pair, const CollisionContext& ctx) const {
+  const CollisionContext::ShapePose& PA = ctx.poses_[pair.a];
+  const CollisionContext::ShapePose& PB = ctx.poses_[pair.b];
+  // Pre-test: bounding sphere vs bounding sphere, or (static b) a's bounding sphere vs b's local box.
+  if (pair.b_static) {
+    const CollisionShape& B = shapes_[pair.b];
+    const Eigen::Vector3d c = PB.R.transpose() * (PA.c - PB.p) - B.box_center;
+    if (narrow::pointBoxDistance2(c, B.box_half) > pair.reach2) return false;
+  } else if ((PA.c - PB.c).squaredNorm() > pair.reach2) {
+    return false;
+  }
+  const std::uint16_t ia = pair.swapped ? pair.b : pair.a;
+  const std::uint16_t ib = pair.swapped ? pair.a : pair.b;
+  const CollisionShape& A = shapes_[ia];
+  const CollisionShape& B = shapes_[ib];
+  const CollisionContext::ShapePose& QA = ctx.poses_[ia];
+  const CollisionContext::ShapePose& QB = ctx.poses_[ib];
+  const double pad = padding_;
+  switch (pair.narrow) {
+    case narrow::kSphereSphere: {
+      const double r = A.radius + B.radius + pad;
+      return (QA.p - QB.p).squaredNorm() <= r * r;
+    }
+    case narrow::kSphereBox: {
+      const Eigen::Vector3d p = QB.R.transpose() * (QA.p - QB.p);
+      const double r = A.radius + pad;
+      return narrow::pointBoxDistance2(p, B.half_extents) <= r * r;
+    }
+    case narrow::kSphereCylinder: {
+      const Eigen::Vector3d p = QB.R.transpose() * (QA.p - QB.p);
+      return narrow::pointCylinderDistance(p, B.radius, B.half_length) <= A.radius + pad;
+    }
+    default: {
+      const Eigen::Matrix3d R = QA.R.transpose() * QB.R;
+      const Eigen::Vector3d t = QA.R.transpose() * (QB.p - QA.p);
+      const Eigen::Vector3d guess = A.bound_center - (R * B.bound_center + t);
+      const double margin = narrow::coreMargin(A) + narrow::coreMargin(B) + pad;
+      return narrow::gjk(narrow::makeCore(A, hull_vertices_), narrow::makeCore(B, hull_vertices_), R, t, guess, margin,
+                         true)
+          .intersect;
+    }
+  }
+}
+
+double CollisionWorld::pairDistance(const CandidatePair& pair, const CollisionContext& ctx) const {
+  const std::uint16_t ia = pair.swapped ? pair.b : pair.a;
+  const std::uint16_t ib = pair.swapped ? pair.a : pair.b;
+  const CollisionShape& A = shapes_[ia];
+  const CollisionShape& B = shapes_[ib];
+  const CollisionContext::ShapePose& QA = ctx.poses_[ia];
+  const CollisionContext::ShapePose& QB = ctx.poses_[ib];
+  switch (pair.narrow) {
+    case narrow::kSphereSphere:
+      return std::max(0.0, (QA.p - QB.p).norm() - A.radius - B.radius);
+    case narrow::kSphereBox: {
+      const Eigen::Vector3d p = QB.R.transpose() * (QA.p - QB.p);
+      return std::max(0.0, std::sqrt(narrow::pointBoxDistance2(p, B.half_extents)) - A.radius);
+    }
+    case narrow::kSphereCylinder: {
+      const Eigen::Vector3d p = QB.R.transpose() * (QA.p - QB.p);
+      return std::max(0.0, narrow::pointCylinderDistance(p, B.radius, B.half_length) - A.radius);
+    }
+    default: {
+      const Eigen::Matrix3d R = QA.R.transpose() * QB.R;
+      const Eigen::Vector3d t = QA.R.transpose() * (QB.p - QA.p);
+      const Eigen::Vector3d guess = A.bound_center - (R * B.bound_center + t);
+      const double margin = narrow::coreMargin(A) + narrow::coreMargin(B);
+      const auto r = narrow::gjk(narrow::makeCore(A, hull_vertices_), narrow::makeCore(B, hull_vertices_), R, t, guess,
+                                 margin, false);
+      return std::max(0.0, r.distance - margin);
+    }
+  }
+}
+
+bool CollisionWorld::isValid(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                             CollisionContext& ctx) const {
+  updatePoses(q_left, q_right, ctx);
+  const std::uint32_t n = static_cast<std::uint32_t>(pairs_.size());
+  if (n == 0) return true;
+  const std::uint32_t first = ctx.last_hit_ < n ? ctx.last_hit_ : 0;
+  if (pairCollides(pairs_[first], ctx)) return false;
+  for (std::uint32_t k = 0; k < n; ++k) {
+    if (k == first) continue;
+    if (pairCollides(pairs_[k], ctx)) {
+      ctx.last_hit_ = k;
+      return false;
+    }
+  }
+  return true;
+}
+
+BodyPairReport CollisionWorld::describe(const CandidatePair& p) const {
+  const CollisionShape& A = shapes_[p.a];
+  const CollisionShape& B = shapes_[p.b];
+  return BodyPairReport{bodies_[static_cast<std::size_t>(A.body)].name, bodies_[static_cast<std::size_t>(B.body)].name,
+                        A.name, B.name, p.cls};
+}
+
+void CollisionWorld::check(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                           CollisionContext& ctx, CollisionReport& report, ReportMode mode) const {
+  report.in_collision = false;
+  report.pairs.clear();
+  updatePoses(q_left, q_right, ctx);
+  for (const CandidatePair& p : pairs_) {
+    if (!pairCollides(p, ctx)) continue;
+    report.in_collision = true;
+    const BodyPairReport r = describe(p);
+    // One entry per body pair (several shapes of one body may touch the same obstacle).
+    bool seen = false;
+    for (const auto& e : report.pairs) seen = seen || (e.first == r.first && e.second == r.second);
+    if (!seen) report.pairs.push_back(r);
+    if (mode == ReportMode::kFirst) return;
+  }
+}
+
+DistanceReport CollisionWorld::minimumDistance(const Eigen::Ref<const VectorX>& q_left,
+                                               const Eigen::Ref<const VectorX>& q_right, CollisionContext& ctx,
+                                               PairClassMask classes) const {
+  updatePoses(q_left, q_right, ctx);
+  DistanceReport out;
+  out.distance = std::numeric_limits<double>::infinity();
+  const CandidatePair* best = nullptr;
+  for (const CandidatePair& p : pairs_) {
+    if ((static_cast<PairClassMask>(p.cls) & classes) == 0) continue;
+    const CollisionContext::ShapePose& PA = ctx.poses_[p.a];
+    // Lower bound from the bounding spheres / box: skip pairs that cannot beat the current best.
+    double lower = 0.0;
+    if (p.b_static) {
+      const CollisionShape& B = shapes_[p.b];
+      const CollisionContext::ShapePose& PB = ctx.poses_[p.b];
+      const Eigen::Vector3d c = PB.R.transpose() * (PA.c - PB.p) - B.box_center;
+      lower = std::sqrt(narrow::pointBoxDistance2(c, B.box_half)) - shapes_[p.a].bound_radius;
+    } else {
+      lower = (PA.c - ctx.poses_[p.b].c).norm() - shapes_[p.a].bound_radius - shapes_[p.b].bound_radius;
+    }
+    if (lower >= out.distance) continue;
+    const double d = pairDistance(p, ctx);
+    if (d < out.distance) {
+      out.distance = d;
+      best = &p;
+    }
+  }
+  if (best != nullptr) {
+    out.valid = true;
+    out.pair = describe(*best);
+  } else {
+    out.distance = 0.0;
+  }
+  return out;
+}
+
+}  // namespace duet

@@ -1,0 +1,53 @@
+#pragma once
+// Shared helpers of the collision tests: loading (setup, scene, world) triples and seeded random states.
+#include <catch2/catch.hpp>
+
+#include <random>
+#include <string>
+
+#include "duet/collision/collision_world.hpp"
+#include "duet/collision/scene.hpp"
+#include "duet/kinematics/setup.hpp"
+#include "test_paths.hpp"
+
+namespace duet::test {
+
+struct WorldFixture {
+  BimanualSetup setup;
+  Scene scene;
+  std::unique_ptr<CollisionWorld> world;
+};
+
+inline WorldFixture loadWorld(const std::string& setup_name, const std::string& scene_name,
+                              const CollisionWorldOptions& options = {}) {
+  WorldFixture f;
+  auto s = loadBimanualSetup(robotsPath("setups/" + setup_name + ".json"));
+  if (!s.ok()) FAIL(s.error().describe());
+  f.setup = std::move(s).value();
+  auto sc = loadScene(robotsPath("scenes/" + scene_name + ".json"));
+  if (!sc.ok()) FAIL(sc.error().describe());
+  f.scene = std::move(sc).value();
+  auto w = CollisionWorld::create(f.setup, f.scene, options);
+  if (!w.ok()) FAIL(w.error().describe());
+  f.world = std::make_unique<CollisionWorld>(std::move(w).value());
+  return f;
+}
+
+/// A uniform random configuration of one arm within its sampling limits.
+inline VectorX randomConfiguration(const RobotModel& m, std::mt19937_64& rng) {
+  VectorX q(m.dof());
+  for (int j = 0; j < m.dof(); ++j) {
+    std::uniform_real_distribution<double> u(m.samplingLower()[j], m.samplingUpper()[j]);
+    q[j] = u(rng);
+  }
+  return q;
+}
+
+inline VectorX vec(std::initializer_list<double> v) {
+  VectorX q(static_cast<Eigen::Index>(v.size()));
+  Eigen::Index i = 0;
+  for (double x : v) q[i++] = x;
+  return q;
+}
+
+}  // namespace duet::test
