@@ -1,0 +1,68 @@
+// BM_Fk/<robot>, BM_Jacobian/<robot>: tip-link forward kinematics and the spatial Jacobian, over a
+// pre-generated buffer of random configurations within limits.
+#include <benchmark/benchmark.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "duet/kinematics/robot_model.hpp"
+
+namespace {
+
+struct Robot {
+  const char* name;
+  const char* urdf;
+  const char* base;
+  const char* tip;
+};
+const Robot kRobots[] = {{"ur5", "/urdf/ur5.urdf", "base_link", "tool0"},
+                         {"iiwa14", "/urdf/iiwa14_convex.urdf", "base", "iiwa_link_7"},
+                         {"gen3", "/urdf/kinova_gen3.urdf", "base_link", "end_effector_link"}};
+
+duet::RobotModel loadRobot(const Robot& r) {
+  auto m = duet::RobotModel::fromUrdfFile(std::string(DUET_ROBOTS_DIR) + r.urdf, r.base, r.tip);
+  if (!m.ok()) throw std::runtime_error(m.error().describe());
+  return std::move(m).value();
+}
+
+std::vector<duet::VectorX> configs(const duet::RobotModel& m, std::size_t n) {
+  std::mt19937_64 rng(7);
+  std::vector<duet::VectorX> out(n, duet::VectorX(m.dof()));
+  for (auto& q : out)
+    for (int i = 0; i < m.dof(); ++i)
+      q[i] = std::uniform_real_distribution<double>(m.samplingLower()[i], m.samplingUpper()[i])(rng);
+  return out;
+}
+
+void bmFk(benchmark::State& state, const Robot* r) {
+  const duet::RobotModel m = loadRobot(*r);
+  const auto qs = configs(m, 1024);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    Eigen::Isometry3d X = m.forwardKinematics(qs[i++ & 1023]);
+    benchmark::DoNotOptimize(X);
+  }
+}
+
+void bmJacobian(benchmark::State& state, const Robot* r) {
+  const duet::RobotModel m = loadRobot(*r);
+  const auto qs = configs(m, 1024);
+  duet::Matrix6X J;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    m.jacobian(qs[i++ & 1023], J, duet::JacobianFrame::kSpatial);
+    benchmark::DoNotOptimize(J);
+  }
+}
+
+int registerAll() {
+  for (const Robot& r : kRobots) {
+    benchmark::RegisterBenchmark((std::string("BM_Fk/") + r.name).c_str(), bmFk, &r);
+    benchmark::RegisterBenchmark((std::string("BM_Jacobian/") + r.name).c_str(), bmJacobian, &r);
+  }
+  return 0;
+}
+const int kRegistered = registerAll();
+
+}  // namespace

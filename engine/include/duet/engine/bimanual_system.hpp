@@ -1,0 +1,143 @@
+#pragma once
+/// The bimanual system the planner works on: the two arms of a setup with one of them leading, the relative
+/// transform, the follower chart sigma (paper eq. 6-7), state validity (paper III-C) and the wrapped,
+/// follower-weighted metric (paper eq. 8).
+///
+/// A state is the full bimanual configuration [q_leader; q_follower], each part in URDF chain order. Every
+/// state the planner stores satisfies the constraint by construction: its follower part comes from the
+/// follower's IK for the leader's tool pose times T.
+///
+/// Thread-safety: immutable after construction, shareable as const; every method takes the caller's
+/// per-thread SystemWorkspace.
+#include <memory>
+#include <string>
+
+#include "duet/collision/collision_world.hpp"
+#include "duet/engine/metric.hpp"
+#include "duet/kinematics/constraint.hpp"
+#include "duet/kinematics/ik_solver.hpp"
+#include "duet/kinematics/setup.hpp"
+
+namespace duet {
+
+/// Why a state (or a step) is not valid.
+enum class StateStatus {
+  kValid,
+  kInvalidInput,      ///< wrong size or non-finite entries
+  kIkFailed,          ///< the follower (or, in Cartesian mode, the leader) IK did not converge
+  kJointLimits,       ///< a joint outside its position limits
+  kSingular,          ///< the follower within the singularity margin
+  kCollision,         ///< a collision (self, arm-arm, scene, held object)
+  kConstraint,        ///< the relative-pose residual above tolerance (only for states given from outside)
+  kOutsideWorkspace,  ///< the leader's tool outside the bimanual reachability box
+  kJump,              ///< a step whose follower motion is out of proportion to the leader's (continuity bound)
+};
+const char* to_string(StateStatus s);
+
+/// Settings of the system (all documented in docs/engine.md).
+struct SystemSettings {
+  /// Smallest singular value of the follower's 6 x n spatial Jacobian below which a state is rejected
+  /// (m/rad mixed units; the Jacobian's linear rows dominate). Paper III-C.
+  double singularity_margin = 0.005;
+  /// Metric weight of the follower joints relative to the leader's (paper eq. 8: follower emphasised).
+  double follower_weight = 2.0;
+  /// Residual tolerance of every stored state (m and rad).
+  double residual_tolerance = 1e-10;
+  /// Collision padding (m), passed to the collision world at creation.
+  double padding = 0.0;
+  /// Number of leader samples used to build the reachability box; 0 disables the box.
+  int reachability_samples = 4000;
+  std::uint64_t reachability_seed = 0xb0c5;
+};
+
+/// Per-thread scratch of one planner (or one user) of a BimanualSystem. Not thread-safe.
+struct SystemWorkspace {
+  explicit SystemWorkspace(const CollisionWorld& world, std::uint64_t seed = 1) : ik(seed), collision(world) {}
+  IkWorkspace ik;
+  CollisionContext collision;
+  Matrix6X J;
+  VectorX q_left, q_right;
+};
+
+class BimanualSystem {
+ public:
+  /// Builds the system. `X_LR` is T in the setup's left->right convention; `leader` picks the leading arm.
+  /// Throws std::invalid_argument on inconsistent inputs (null pointers, IK solver/model mismatch).
+  BimanualSystem(std::shared_ptr<const BimanualSetup> setup, std::shared_ptr<const CollisionWorld> world,
+                 const Eigen::Isometry3d& X_LR, Arm leader, const SystemSettings& settings = {});
+
+  [[nodiscard]] const BimanualSetup& setup() const { return *setup_; }
+  [[nodiscard]] const CollisionWorld& world() const { return *world_; }
+  [[nodiscard]] std::shared_ptr<const CollisionWorld> worldPtr() const { return world_; }
+  [[nodiscard]] const SystemSettings& settings() const { return settings_; }
+  [[nodiscard]] Arm leader() const { return leader_; }
+  [[nodiscard]] Arm follower() const { return other(leader_); }
+  [[nodiscard]] const Eigen::Isometry3d& X_LR() const { return X_LR_; }
+  /// T_LF = X_{T_leader T_follower}.
+  [[nodiscard]] const Eigen::Isometry3d& T_LF() const { return T_LF_; }
+  [[nodiscard]] int leaderDof() const { return n_leader_; }
+  [[nodiscard]] int followerDof() const { return n_follower_; }
+  [[nodiscard]] int dof() const { return n_leader_ + n_follower_; }
+  [[nodiscard]] const RobotModel& leaderModel() const { return *setup_->arm(leader_).model; }
+  [[nodiscard]] const RobotModel& followerModel() const { return *setup_->arm(follower()).model; }
+  [[nodiscard]] const IkSolver& leaderIk() const { return *ik_[index(leader_)]; }
+  [[nodiscard]] const IkSolver& followerIk() const { return *ik_[index(follower())]; }
+  [[nodiscard]] std::shared_ptr<const IkSolver> ikSolver(Arm a) const { return ik_[index(a)]; }
+  /// The metric of paper eq. 8 over full states.
+  [[nodiscard]] const WeightedWrappedMetric& metric() const { return metric_; }
+  /// Wrap flags over full states (continuous joints).
+  [[nodiscard]] bool wraps(int i) const { return metric_.wraps(i); }
+  /// Lower/upper position limits of full states (+-inf for continuous joints) and sampling bounds.
+  [[nodiscard]] const VectorX& lower() const { return lower_; }
+  [[nodiscard]] const VectorX& upper() const { return upper_; }
+  [[nodiscard]] const VectorX& velocityLimits() const { return velocity_; }
+  [[nodiscard]] const VectorX& accelerationLimits() const { return acceleration_; }
+
+  /// World pose of the leader's tool for leader joints q_L.
+  [[nodiscard]] Eigen::Isometry3d leaderToolPose(const Eigen::Ref<const VectorX>& q_L) const;
+  /// IK target of the leader model's tip (in its base frame) for a world pose of the leader's tool.
+  [[nodiscard]] Eigen::Isometry3d leaderTipTarget(const Eigen::Isometry3d& X_WT) const;
+  /// The follower model's tip target X_BE* (in the follower base frame) for a leader configuration.
+  [[nodiscard]] Eigen::Isometry3d followerTipTarget(const Eigen::Ref<const VectorX>& q_L) const;
+  /// The chart sigma: the follower configuration for q_L by the follower's IK warm-started from seed_F.
+  [[nodiscard]] IkStatus lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
+                              SystemWorkspace& ws, VectorX& q_F) const;
+
+  /// Validity of a state built by the chart (limits, singularity margin, collision). Does not recheck the
+  /// residual (it holds by construction); use checkExternal for states from outside.
+  [[nodiscard]] StateStatus check(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const;
+  /// Like check, plus the residual and finiteness: for start/goal states given by a user.
+  [[nodiscard]] StateStatus checkExternal(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const;
+  /// Smallest singular value of the follower's spatial Jacobian at q_F.
+  [[nodiscard]] double followerSigmaMin(const Eigen::Ref<const VectorX>& q_F, SystemWorkspace& ws) const;
+  /// True if the leader tool position of q_L lies in the reachability box (always true when disabled).
+  [[nodiscard]] bool inReachabilityBox(const Eigen::Ref<const VectorX>& q_L) const;
+  [[nodiscard]] const Eigen::AlignedBox3d& reachabilityBox() const { return reach_box_; }
+  /// Residual of a full state (m, rad).
+  [[nodiscard]] ConstraintResidual residual(const Eigen::Ref<const VectorX>& q) const;
+
+  /// Splits a full state into left/right arm configurations (and back).
+  void toLeftRight(const Eigen::Ref<const VectorX>& q, VectorX& q_left, VectorX& q_right) const;
+  [[nodiscard]] VectorX fromLeftRight(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right) const;
+  /// Joint names of a full state, "<arm>/<urdf joint>".
+  [[nodiscard]] std::string jointName(int i) const;
+
+ private:
+  void buildReachabilityBox();
+
+  std::shared_ptr<const BimanualSetup> setup_;
+  std::shared_ptr<const CollisionWorld> world_;
+  std::shared_ptr<const IkSolver> ik_[2];
+  Eigen::Isometry3d X_LR_, T_LF_;
+  Arm leader_;
+  SystemSettings settings_;
+  int n_leader_ = 0, n_follower_ = 0;
+  WeightedWrappedMetric metric_;
+  VectorX lower_, upper_, velocity_, acceleration_;
+  // Follower target chain: X_BF_E* = X_BF_W * X_WBL * FK_L(q_L) * X_L_EeT * T_LF * X_F_TEe
+  Eigen::Isometry3d X_WBL_, X_LeeT_, X_BFW_, X_TEeF_, X_WBL_inv_, X_TEeL_;
+  Eigen::AlignedBox3d reach_box_;
+  bool box_enabled_ = false;
+};
+
+}  // namespace duet

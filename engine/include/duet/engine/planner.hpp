@@ -1,0 +1,162 @@
+#pragma once
+/// Constrained bimanual RRT-Connect on the constraint manifold (paper III-D to III-G).
+///
+/// Every state in either tree is a chart state (residual at IK tolerance), valid (limits, singularity margin,
+/// collision) and joined to its parent by a constraint-aware edge that passed the continuity bound. Every
+/// intermediate state of an edge is inserted into the tree (densification, paper III-F).
+///
+/// Thread-safety: a planner instance owns its RNG, trees and workspace and is used by one thread at a time;
+/// several planners may share one const BimanualSystem. The same seed and inputs give the same path.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "duet/engine/interpolation.hpp"
+#include "duet/engine/kd_tree.hpp"
+
+namespace duet {
+
+enum class SamplerMode { kJoint, kCartesian };
+const char* to_string(SamplerMode m);
+
+/// An absolute orientation of the leader's tool in the world, held by every state (Cartesian mode).
+struct OrientationConstraint {
+  bool enabled = false;
+  Eigen::Matrix3d R_WT = Eigen::Matrix3d::Identity();  ///< required world orientation of the leader tool
+  bool free_yaw = false;                               ///< allow any rotation about world z on top of R_WT
+  double tolerance = 1e-6;                             ///< rad, for checking given start/goal poses
+  /// Angle (rad) between R and the constraint set.
+  [[nodiscard]] double violation(const Eigen::Matrix3d& R) const;
+};
+
+/// A start or goal: a bimanual configuration (left/right, URDF order) or a world pose of the leader's tool.
+struct Endpoint {
+  enum class Kind { kConfiguration, kPose };
+  Kind kind = Kind::kConfiguration;
+  VectorX q_left, q_right;
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  static Endpoint configuration(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right) {
+    Endpoint e;
+    e.kind = Kind::kConfiguration;
+    e.q_left = q_left;
+    e.q_right = q_right;
+    return e;
+  }
+  static Endpoint pose(const Eigen::Isometry3d& X_WT) {
+    Endpoint e;
+    e.kind = Kind::kPose;
+    e.X_WT = X_WT;
+    return e;
+  }
+};
+
+struct PlannerSettings {
+  std::uint64_t seed = 1;
+  double time_limit = 10.0;                 ///< s of wall time
+  std::uint64_t max_iterations = 10000000;  ///< RRT-Connect iterations
+  std::size_t max_nodes = 400000;           ///< both trees together
+  std::size_t reserve_nodes = 20000;        ///< arena reservation per tree
+  double range = 1.2;                       ///< rad: leader joint distance (2-norm) of one extend (joint mode)
+  double cartesian_range = 0.3;             ///< m: leader tool distance of one extend (Cartesian mode)
+  double goal_bias = 0.05;                  ///< probability of sampling a root of the other tree
+  SamplerMode sampler = SamplerMode::kJoint;
+  OrientationConstraint orientation;        ///< Cartesian mode only
+  /// Workspace box of the Cartesian sampler (world frame); empty = the system's reachability box.
+  Eigen::AlignedBox3d cartesian_box;
+  InterpolationSettings interpolation;
+  int max_preimages = 8;                    ///< N valid start/goal states generated from a pose
+  double preimage_distinct = 0.1;           ///< rad (inf norm): preimages closer than this are one state
+  const std::atomic<bool>* cancel = nullptr;  ///< set from another thread to stop
+};
+
+enum class PlanStatus {
+  kSolved,
+  kTimeout,
+  kCancelled,
+  kIterationLimit,
+  kNodeLimit,
+  kInvalidStart,     ///< a start configuration is invalid (see message)
+  kInvalidGoal,
+  kNoStartPreimage,  ///< a start pose has no valid bimanual preimage
+  kNoGoalPreimage,
+  kInvalidInput,     ///< settings or endpoints malformed (sizes, NaN, contradictory orientation)
+};
+const char* to_string(PlanStatus s);
+
+struct PlannerStats {
+  std::uint64_t iterations = 0;
+  std::uint64_t samples = 0;
+  std::uint64_t sample_failures = 0;      ///< samples rejected (box, IK)
+  std::uint64_t box_rejections = 0;       ///< leader samples outside the reachability box
+  std::size_t start_tree = 0, goal_tree = 0;  ///< node counts
+  std::size_t start_roots = 0, goal_roots = 0;
+  std::uint64_t nn_queries = 0;
+  InterpolationCounters interpolation;
+  double time_total = 0.0, time_sampling = 0.0, time_nn = 0.0, time_extend = 0.0, time_connect = 0.0,
+         time_endpoints = 0.0;  ///< s
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kInvalidInput;
+  std::vector<VectorX> path;  ///< full states [leader; follower], start first
+  PlannerStats stats;
+  std::string message;        ///< detail for failures (which endpoint, why)
+};
+
+/// Builds the start or goal set of a system for an endpoint: the state itself (checked) or up to N distinct
+/// valid states from the leader's IK preimages of the pose, each lifted by every follower IK branch.
+struct EndpointSet {
+  std::vector<VectorX> states;
+  StateStatus failure = StateStatus::kValid;  ///< for a configuration: why it is invalid
+  std::string message;
+};
+EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const PlannerSettings& s, SystemWorkspace& ws);
+
+class RrtConnectPlanner {
+ public:
+  explicit RrtConnectPlanner(std::shared_ptr<const BimanualSystem> system, PlannerSettings settings = {});
+  [[nodiscard]] const PlannerSettings& settings() const { return settings_; }
+  PlannerSettings& settings() { return settings_; }
+  [[nodiscard]] const BimanualSystem& system() const { return *sys_; }
+
+  /// Plans from start to goal. Resets the RNG from settings().seed, so the same call gives the same path.
+  [[nodiscard]] PlanResult plan(const Endpoint& start, const Endpoint& goal);
+  /// Plans between prepared endpoint sets.
+  [[nodiscard]] PlanResult plan(const std::vector<VectorX>& starts, const std::vector<VectorX>& goals);
+
+ private:
+  struct Tree {
+    explicit Tree(const WeightedWrappedMetric& m) : kd(m) {}
+    std::vector<VectorX> states;
+    std::vector<std::int32_t> parent;
+    std::vector<std::int32_t> root;  // index of the root each node descends from
+    KdTree kd;
+    void clear() {
+      states.clear();
+      parent.clear();
+      root.clear();
+      kd.clear();
+    }
+    std::int32_t add(const VectorX& q, std::int32_t par);
+  };
+  enum class Grow { kTrapped, kAdvanced, kReached };
+  bool sample(VectorX& q, PlanResult& r);
+  Grow grow(Tree& t, const VectorX& target, bool connect, PlanResult& r, std::int32_t& last);
+  void extractPath(const Tree& a, std::int32_t ia, const Tree& b, std::int32_t ib, bool a_is_start, PlanResult& r) const;
+
+  std::shared_ptr<const BimanualSystem> sys_;
+  PlannerSettings settings_;
+  std::mt19937_64 rng_;
+  SystemWorkspace ws_;
+  Tree trees_[2];
+};
+
+/// Length of a path of full states in C-space: the sum of the 2-norms of consecutive wrapped differences
+/// (unweighted), as in the paper's tables.
+double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path);
+
+}  // namespace duet

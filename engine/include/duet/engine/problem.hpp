@@ -1,0 +1,36 @@
+#pragma once
+/// Convenience loading of a complete planning problem: setup file + scene file + named transform -> a shared
+/// BimanualSystem with its collision world. Not a hot path.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "duet/engine/bimanual_system.hpp"
+#include "duet/kinematics/error.hpp"
+
+namespace duet {
+
+struct ProblemSpec {
+  std::string setup_file;
+  std::string scene_file;         ///< empty: no obstacles
+  std::string transform = "T1";   ///< a named transform of the setup
+  std::optional<Eigen::Isometry3d> explicit_X_LR;  ///< overrides `transform` (no held object then)
+  std::optional<Arm> leader;      ///< default: the setup's default leader
+  SystemSettings system;
+};
+
+struct Problem {
+  std::shared_ptr<const BimanualSetup> setup;
+  std::shared_ptr<const Scene> scene;
+  std::shared_ptr<const CollisionWorld> world;
+  std::shared_ptr<const BimanualSystem> system;
+  std::string transform;
+};
+
+/// Loads and builds everything; errors name the file, field and value.
+Expected<Problem> loadProblem(const ProblemSpec& spec);
+
+/// The same problem with the other arm leading (shares setup, scene and collision world).
+std::shared_ptr<const BimanualSystem> withLeader(const Problem& p, Arm leader);
+
+}  // namespace duet

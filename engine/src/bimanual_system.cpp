@@ -1,0 +1,195 @@
+#include "duet/engine/bimanual_system.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <random>
+#include <stdexcept>
+
+#include "duet/kinematics/ik_dls.hpp"
+#include "duet/kinematics/ik_factory.hpp"
+
+namespace duet {
+
+const char* to_string(StateStatus s) {
+  switch (s) {
+    case StateStatus::kValid: return "valid";
+    case StateStatus::kInvalidInput: return "invalid input";
+    case StateStatus::kIkFailed: return "ik failed";
+    case StateStatus::kJointLimits: return "joint limits";
+    case StateStatus::kSingular: return "singular";
+    case StateStatus::kCollision: return "collision";
+    case StateStatus::kConstraint: return "constraint violated";
+    case StateStatus::kOutsideWorkspace: return "outside workspace";
+    case StateStatus::kJump: return "jump";
+  }
+  return "?";
+}
+
+namespace {
+WeightedWrappedMetric makeMetric(const BimanualSetup& setup, Arm leader, double follower_weight) {
+  const RobotModel& L = *setup.arm(leader).model;
+  const RobotModel& F = *setup.arm(other(leader)).model;
+  const int n = L.dof() + F.dof();
+  Eigen::VectorXd w(n);
+  std::uint32_t mask = 0;
+  for (int i = 0; i < n; ++i) {
+    const bool is_leader = i < L.dof();
+    w[i] = is_leader ? 1.0 : follower_weight;
+    const bool cont = is_leader ? L.continuousMask()[i] : F.continuousMask()[i - L.dof()];
+    if (cont) mask |= std::uint32_t{1} << static_cast<unsigned>(i);
+  }
+  return WeightedWrappedMetric(w, mask);
+}
+}  // namespace
+
+BimanualSystem::BimanualSystem(std::shared_ptr<const BimanualSetup> setup, std::shared_ptr<const CollisionWorld> world,
+                               const Eigen::Isometry3d& X_LR, Arm leader, const SystemSettings& settings)
+    : setup_(std::move(setup)),
+      world_(std::move(world)),
+      X_LR_(X_LR),
+      T_LF_(leaderToFollower(X_LR, leader)),
+      leader_(leader),
+      settings_(settings),
+      metric_(setup_ ? makeMetric(*setup_, leader, settings.follower_weight) : WeightedWrappedMetric(1)) {
+  if (!setup_ || !world_) throw std::invalid_argument("BimanualSystem: setup and collision world are required");
+  if (!(settings.follower_weight > 0.0) || !(settings.singularity_margin >= 0.0))
+    throw std::invalid_argument("BimanualSystem: follower_weight must be > 0 and singularity_margin >= 0");
+  for (Arm a : {Arm::kLeft, Arm::kRight}) {
+    const ArmSetup& arm = setup_->arm(a);
+    if (arm.ee_link != arm.model->tipLink())
+      throw std::invalid_argument(std::string("BimanualSystem: the ") + to_string(a) +
+                                  " arm's ee link must be the tip of its model chain");
+    ik_[index(a)] = makeIkSolver(arm.model);
+  }
+  n_leader_ = leaderModel().dof();
+  n_follower_ = followerModel().dof();
+  const int n = dof();
+  lower_.resize(n);
+  upper_.resize(n);
+  velocity_.resize(n);
+  acceleration_.resize(n);
+  lower_ << leaderModel().lowerLimits(), followerModel().lowerLimits();
+  upper_ << leaderModel().upperLimits(), followerModel().upperLimits();
+  velocity_ << leaderModel().velocityLimits(), followerModel().velocityLimits();
+  acceleration_ << leaderModel().accelerationLimits(), followerModel().accelerationLimits();
+  const ArmSetup& L = setup_->arm(leader_);
+  const ArmSetup& F = setup_->arm(follower());
+  X_WBL_ = L.X_WB;
+  X_WBL_inv_ = L.X_WB.inverse();
+  X_LeeT_ = L.X_EeT;
+  X_TEeL_ = L.X_EeT.inverse();
+  X_BFW_ = F.X_WB.inverse();
+  X_TEeF_ = F.X_EeT.inverse();
+  buildReachabilityBox();
+}
+
+Eigen::Isometry3d BimanualSystem::leaderToolPose(const Eigen::Ref<const VectorX>& q_L) const {
+  return X_WBL_ * leaderModel().forwardKinematics(q_L) * X_LeeT_;
+}
+
+Eigen::Isometry3d BimanualSystem::leaderTipTarget(const Eigen::Isometry3d& X_WT) const {
+  return X_WBL_inv_ * X_WT * X_TEeL_;
+}
+
+Eigen::Isometry3d BimanualSystem::followerTipTarget(const Eigen::Ref<const VectorX>& q_L) const {
+  return X_BFW_ * leaderToolPose(q_L) * T_LF_ * X_TEeF_;
+}
+
+IkStatus BimanualSystem::lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
+                              SystemWorkspace& ws, VectorX& q_F) const {
+  return followerIk().solve(followerTipTarget(q_L), seed_F, ws.ik, q_F);
+}
+
+double BimanualSystem::followerSigmaMin(const Eigen::Ref<const VectorX>& q_F, SystemWorkspace& ws) const {
+  followerModel().jacobian(q_F, ws.J, JacobianFrame::kBody);
+  const Matrix6 JJt = ws.J * ws.J.transpose();
+  Eigen::SelfAdjointEigenSolver<Matrix6> eig(JJt, Eigen::EigenvaluesOnly);
+  return std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
+}
+
+StateStatus BimanualSystem::check(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const {
+  const auto qL = q.head(n_leader_);
+  const auto qF = q.tail(n_follower_);
+  if (!leaderModel().withinLimits(qL) || !followerModel().withinLimits(qF)) return StateStatus::kJointLimits;
+  if (settings_.singularity_margin > 0.0 && followerSigmaMin(qF, ws) < settings_.singularity_margin)
+    return StateStatus::kSingular;
+  toLeftRight(q, ws.q_left, ws.q_right);
+  if (!world_->isValid(ws.q_left, ws.q_right, ws.collision)) return StateStatus::kCollision;
+  return StateStatus::kValid;
+}
+
+StateStatus BimanualSystem::checkExternal(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const {
+  if (q.size() != dof() || !q.allFinite()) return StateStatus::kInvalidInput;
+  if (!leaderModel().withinLimits(q.head(n_leader_)) || !followerModel().withinLimits(q.tail(n_follower_)))
+    return StateStatus::kJointLimits;
+  const ConstraintResidual r = residual(q);
+  if (r.position_error > 1e-6 || r.rotation_error > 1e-6) return StateStatus::kConstraint;
+  return check(q, ws);
+}
+
+bool BimanualSystem::inReachabilityBox(const Eigen::Ref<const VectorX>& q_L) const {
+  if (!box_enabled_) return true;
+  return reach_box_.contains(leaderToolPose(q_L).translation());
+}
+
+ConstraintResidual BimanualSystem::residual(const Eigen::Ref<const VectorX>& q) const {
+  const Eigen::Isometry3d X_WF = setup_->arm(follower()).toolPose(q.tail(n_follower_));
+  return constraintResidual(leaderToolPose(q.head(n_leader_)), X_WF, T_LF_);
+}
+
+void BimanualSystem::toLeftRight(const Eigen::Ref<const VectorX>& q, VectorX& q_left, VectorX& q_right) const {
+  if (leader_ == Arm::kLeft) {
+    q_left = q.head(n_leader_);
+    q_right = q.tail(n_follower_);
+  } else {
+    q_right = q.head(n_leader_);
+    q_left = q.tail(n_follower_);
+  }
+}
+
+VectorX BimanualSystem::fromLeftRight(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right) const {
+  VectorX q(dof());
+  if (leader_ == Arm::kLeft) q << q_left, q_right;
+  else q << q_right, q_left;
+  return q;
+}
+
+std::string BimanualSystem::jointName(int i) const {
+  const Arm a = i < n_leader_ ? leader_ : follower();
+  const RobotModel& m = *setup_->arm(a).model;
+  const int k = i < n_leader_ ? i : i - n_leader_;
+  return std::string(to_string(a)) + "/" + m.joints()[static_cast<std::size_t>(k)].name;
+}
+
+void BimanualSystem::buildReachabilityBox() {
+  // Necessary condition for a valid state: the follower can reach the target X_F* = X_L(q_L) T with some
+  // configuration. Sample leader configurations, try a small cold follower IK budget, and bound the leader tool
+  // positions that succeeded. The box is inflated so that it only rejects what is clearly unreachable.
+  box_enabled_ = false;
+  reach_box_.setEmpty();
+  if (settings_.reachability_samples <= 0) return;
+  DlsSettings quick;
+  quick.cold_restarts = 3;
+  quick.cold_iterations = 30;
+  quick.position_tolerance = 1e-6;
+  quick.rotation_tolerance = 1e-6;
+  const DlsIkSolver probe(setup_->arm(follower()).model, quick);
+  IkWorkspace ws(settings_.reachability_seed);
+  std::mt19937_64 rng(settings_.reachability_seed);
+  VectorX q_L(n_leader_), q_F(n_follower_);
+  int hits = 0;
+  for (int s = 0; s < settings_.reachability_samples; ++s) {
+    for (int i = 0; i < n_leader_; ++i)
+      q_L[i] = std::uniform_real_distribution<double>(leaderModel().samplingLower()[i], leaderModel().samplingUpper()[i])(rng);
+    const Eigen::Isometry3d target = followerTipTarget(q_L);
+    if (probe.solveCold(target, ws, q_F) != IkStatus::kSolved) continue;
+    reach_box_.extend(leaderToolPose(q_L).translation());
+    ++hits;
+  }
+  if (hits < 20) return;  // too few to bound anything reliably: keep the box disabled
+  const Eigen::Vector3d margin = 0.15 * reach_box_.sizes() + Eigen::Vector3d::Constant(0.05);
+  reach_box_.min() -= margin;
+  reach_box_.max() += margin;
+  box_enabled_ = true;
+}
+
+}  // namespace duet

@@ -1,0 +1,381 @@
+#include "duet/engine/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "duet/kinematics/lie.hpp"
+
+namespace duet {
+
+const char* to_string(SamplerMode m) { return m == SamplerMode::kJoint ? "joint" : "cartesian"; }
+
+const char* to_string(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kSolved: return "solved";
+    case PlanStatus::kTimeout: return "timeout";
+    case PlanStatus::kCancelled: return "cancelled";
+    case PlanStatus::kIterationLimit: return "iteration limit";
+    case PlanStatus::kNodeLimit: return "node limit";
+    case PlanStatus::kInvalidStart: return "invalid start";
+    case PlanStatus::kInvalidGoal: return "invalid goal";
+    case PlanStatus::kNoStartPreimage: return "no valid start preimage";
+    case PlanStatus::kNoGoalPreimage: return "no valid goal preimage";
+    case PlanStatus::kInvalidInput: return "invalid input";
+  }
+  return "?";
+}
+
+double OrientationConstraint::violation(const Eigen::Matrix3d& R) const {
+  if (!enabled) return 0.0;
+  if (!free_yaw) return so3Log(R_WT.transpose() * R).norm();
+  // Free yaw: the constrained direction is R_WT^T z_W in the tool frame; compare it with R^T z_W, and the
+  // remaining rotation must be about world z.
+  const Eigen::Vector3d a = R_WT.transpose().col(2);
+  const Eigen::Vector3d b = R.transpose().col(2);
+  return std::acos(std::clamp(a.dot(b), -1.0, 1.0));
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+double wrappedInf(const BimanualSystem& sys, const VectorX& a, const VectorX& b) {
+  double m = 0.0;
+  for (int i = 0; i < a.size(); ++i) {
+    const double x = b[i] - a[i];
+    m = std::max(m, std::abs(sys.wraps(i) ? wrapAngle(x) : x));
+  }
+  return m;
+}
+
+bool distinctFromAll(const BimanualSystem& sys, const std::vector<VectorX>& set, const VectorX& q, double tol) {
+  for (const auto& s : set)
+    if (wrappedInf(sys, s, q) < tol) return false;
+  return true;
+}
+}  // namespace
+
+EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const PlannerSettings& s, SystemWorkspace& ws) {
+  EndpointSet out;
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  if (e.kind == Endpoint::Kind::kConfiguration) {
+    const int n_left = sys.setup().arm(Arm::kLeft).model->dof();
+    const int n_right = sys.setup().arm(Arm::kRight).model->dof();
+    if (e.q_left.size() != n_left || e.q_right.size() != n_right) {
+      out.failure = StateStatus::kInvalidInput;
+      out.message = "configuration sizes " + std::to_string(e.q_left.size()) + "/" + std::to_string(e.q_right.size()) +
+                    ", expected " + std::to_string(n_left) + "/" + std::to_string(n_right);
+      return out;
+    }
+    const VectorX q = sys.fromLeftRight(e.q_left, e.q_right);
+    out.failure = sys.checkExternal(q, ws);
+    if (out.failure != StateStatus::kValid) {
+      out.message = std::string("configuration is ") + to_string(out.failure);
+      if (out.failure == StateStatus::kConstraint) {
+        const ConstraintResidual r = sys.residual(q);
+        out.message += " (residual " + std::to_string(r.position_error) + " m, " + std::to_string(r.rotation_error) + " rad)";
+      }
+      return out;
+    }
+    if (s.sampler == SamplerMode::kCartesian && s.orientation.enabled) {
+      const double v = s.orientation.violation(sys.leaderToolPose(q.head(nL)).linear());
+      if (v > s.orientation.tolerance) {
+        out.failure = StateStatus::kInvalidInput;
+        out.message = "configuration violates the absolute orientation constraint by " + std::to_string(v) + " rad";
+        return out;
+      }
+    }
+    out.states.push_back(q);
+    return out;
+  }
+  // A pose: leader preimages x follower branches.
+  if (!e.X_WT.matrix().allFinite() || !isValidTarget(e.X_WT)) {
+    out.failure = StateStatus::kInvalidInput;
+    out.message = "pose is not a finite rigid transform";
+    return out;
+  }
+  if (s.sampler == SamplerMode::kCartesian && s.orientation.enabled) {
+    const double v = s.orientation.violation(e.X_WT.linear());
+    if (v > s.orientation.tolerance) {
+      out.failure = StateStatus::kInvalidInput;
+      out.message = "pose violates the absolute orientation constraint by " + std::to_string(v) + " rad";
+      return out;
+    }
+  }
+  IkSolutions leader_solutions, follower_solutions;
+  if (sys.leaderIk().solveAll(sys.leaderTipTarget(e.X_WT), ws.ik, leader_solutions) != IkStatus::kSolved) {
+    out.failure = StateStatus::kIkFailed;
+    out.message = "the leader cannot reach the pose";
+    return out;
+  }
+  VectorX q(nL + nF);
+  int counts[9] = {};
+  for (int i = 0; i < leader_solutions.size && static_cast<int>(out.states.size()) < s.max_preimages; ++i) {
+    const VectorX& qL = leader_solutions.q[static_cast<std::size_t>(i)];
+    if (sys.followerIk().solveAll(sys.followerTipTarget(qL), ws.ik, follower_solutions) != IkStatus::kSolved) {
+      ++counts[static_cast<int>(StateStatus::kIkFailed)];
+      continue;
+    }
+    for (int j = 0; j < follower_solutions.size && static_cast<int>(out.states.size()) < s.max_preimages; ++j) {
+      q << qL, follower_solutions.q[static_cast<std::size_t>(j)];
+      const StateStatus st = sys.check(q, ws);
+      if (st != StateStatus::kValid) {
+        ++counts[static_cast<int>(st)];
+        continue;
+      }
+      if (distinctFromAll(sys, out.states, q, s.preimage_distinct)) out.states.push_back(q);
+    }
+  }
+  if (out.states.empty()) {
+    out.failure = StateStatus::kIkFailed;
+    out.message = std::to_string(leader_solutions.size) + " leader preimages, none valid (follower IK failed " +
+                  std::to_string(counts[static_cast<int>(StateStatus::kIkFailed)]) + ", limits " +
+                  std::to_string(counts[static_cast<int>(StateStatus::kJointLimits)]) + ", singular " +
+                  std::to_string(counts[static_cast<int>(StateStatus::kSingular)]) + ", collision " +
+                  std::to_string(counts[static_cast<int>(StateStatus::kCollision)]) + ")";
+  }
+  return out;
+}
+
+std::int32_t RrtConnectPlanner::Tree::add(const VectorX& q, std::int32_t par) {
+  states.push_back(q);
+  parent.push_back(par);
+  root.push_back(par < 0 ? static_cast<std::int32_t>(states.size() - 1) : root[static_cast<std::size_t>(par)]);
+  kd.insert(q);
+  return static_cast<std::int32_t>(states.size() - 1);
+}
+
+RrtConnectPlanner::RrtConnectPlanner(std::shared_ptr<const BimanualSystem> system, PlannerSettings settings)
+    : sys_(std::move(system)),
+      settings_(settings),
+      rng_(settings.seed),
+      ws_(sys_->world(), settings.seed),
+      trees_{Tree(sys_->metric()), Tree(sys_->metric())} {}
+
+PlanResult RrtConnectPlanner::plan(const Endpoint& start, const Endpoint& goal) {
+  PlanResult r;
+  const auto t0 = Clock::now();
+  ws_.ik = IkWorkspace(settings_.seed);
+  const EndpointSet s = makeEndpointSet(*sys_, start, settings_, ws_);
+  const EndpointSet g = makeEndpointSet(*sys_, goal, settings_, ws_);
+  r.stats.time_endpoints = seconds(t0, Clock::now());
+  if (s.states.empty()) {
+    r.status = s.failure == StateStatus::kInvalidInput ? PlanStatus::kInvalidInput
+               : start.kind == Endpoint::Kind::kPose   ? PlanStatus::kNoStartPreimage
+                                                       : PlanStatus::kInvalidStart;
+    r.message = "start: " + s.message;
+    r.stats.time_total = r.stats.time_endpoints;
+    return r;
+  }
+  if (g.states.empty()) {
+    r.status = g.failure == StateStatus::kInvalidInput ? PlanStatus::kInvalidInput
+               : goal.kind == Endpoint::Kind::kPose    ? PlanStatus::kNoGoalPreimage
+                                                       : PlanStatus::kInvalidGoal;
+    r.message = "goal: " + g.message;
+    r.stats.time_total = r.stats.time_endpoints;
+    return r;
+  }
+  PlanResult p = plan(s.states, g.states);
+  p.stats.time_endpoints = r.stats.time_endpoints;
+  p.stats.time_total += r.stats.time_endpoints;
+  return p;
+}
+
+bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
+  const BimanualSystem& sys = *sys_;
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  const RobotModel& L = sys.leaderModel();
+  const RobotModel& F = sys.followerModel();
+  ++r.stats.samples;
+  VectorX qL(nL), seed(nF), qF(nF);
+  if (settings_.sampler == SamplerMode::kJoint) {
+    for (int i = 0; i < nL; ++i) qL[i] = std::uniform_real_distribution<double>(L.samplingLower()[i], L.samplingUpper()[i])(rng_);
+    if (!sys.inReachabilityBox(qL)) {
+      ++r.stats.box_rejections;
+      ++r.stats.sample_failures;
+      return false;
+    }
+  } else {
+    const Eigen::AlignedBox3d& box = settings_.cartesian_box.isEmpty() ? sys.reachabilityBox() : settings_.cartesian_box;
+    if (box.isEmpty()) {
+      ++r.stats.sample_failures;
+      return false;
+    }
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    for (int k = 0; k < 3; ++k) X.translation()[k] = std::uniform_real_distribution<double>(box.min()[k], box.max()[k])(rng_);
+    if (settings_.orientation.enabled) {
+      X.linear() = settings_.orientation.R_WT;
+      if (settings_.orientation.free_yaw) {
+        const double yaw = std::uniform_real_distribution<double>(-M_PI, M_PI)(rng_);
+        X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * X.linear();
+      }
+    } else {
+      Eigen::Quaterniond quat(std::normal_distribution<double>()(rng_), std::normal_distribution<double>()(rng_),
+                              std::normal_distribution<double>()(rng_), std::normal_distribution<double>()(rng_));
+      X.linear() = quat.normalized().toRotationMatrix();
+    }
+    for (int i = 0; i < nL; ++i) seed[i] = 0;  // (resized below)
+    VectorX seedL(nL);
+    for (int i = 0; i < nL; ++i) seedL[i] = std::uniform_real_distribution<double>(L.samplingLower()[i], L.samplingUpper()[i])(rng_);
+    ++r.stats.interpolation.ik_calls;
+    if (sys.leaderIk().solve(sys.leaderTipTarget(X), seedL, ws_.ik, qL) != IkStatus::kSolved) {
+      ++r.stats.interpolation.ik_failures;
+      ++r.stats.sample_failures;
+      return false;
+    }
+  }
+  for (int i = 0; i < nF; ++i) seed[i] = std::uniform_real_distribution<double>(F.samplingLower()[i], F.samplingUpper()[i])(rng_);
+  ++r.stats.interpolation.ik_calls;
+  if (sys.lift(qL, seed, ws_, qF) != IkStatus::kSolved) {
+    ++r.stats.interpolation.ik_failures;
+    ++r.stats.sample_failures;
+    return false;
+  }
+  q.resize(nL + nF);
+  q << qL, qF;
+  return true;
+}
+
+RrtConnectPlanner::Grow RrtConnectPlanner::grow(Tree& t, const VectorX& target, bool connect, PlanResult& r,
+                                                std::int32_t& last) {
+  const BimanualSystem& sys = *sys_;
+  const auto tn = Clock::now();
+  const Neighbor nb = t.kd.nearest(target);
+  ++r.stats.nn_queries;
+  const auto te = Clock::now();
+  r.stats.time_nn += seconds(tn, te);
+  std::int32_t parent = static_cast<std::int32_t>(nb.index);
+  const VectorX from = t.states[static_cast<std::size_t>(parent)];
+  double fraction = 1.0;
+  const int nL = sys.leaderDof();
+  if (!connect) {
+    if (settings_.sampler == SamplerMode::kJoint) {
+      VectorX d;
+      detail::leaderDelta(sys, from.head(nL), target.head(nL), d);
+      const double dist = d.norm();
+      if (dist > settings_.range) fraction = settings_.range / dist;
+    } else {
+      const double dist = (sys.leaderToolPose(from.head(nL)).translation() - sys.leaderToolPose(target.head(nL)).translation()).norm();
+      if (dist > settings_.cartesian_range) fraction = settings_.cartesian_range / dist;
+    }
+  }
+  InterpolationSettings is = settings_.interpolation;
+  is.mode = settings_.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
+  last = -1;
+  const EdgeOutcome e = interpolate(sys, from, target, fraction, is, ws_, r.stats.interpolation, [&](const VectorX& q) {
+    parent = t.add(q, parent);
+    last = parent;
+  });
+  const double dt = seconds(te, Clock::now());
+  (connect ? r.stats.time_connect : r.stats.time_extend) += dt;
+  if (e.steps_valid == 0) return Grow::kTrapped;
+  return e.reached ? Grow::kReached : Grow::kAdvanced;
+}
+
+void RrtConnectPlanner::extractPath(const Tree& a, std::int32_t ia, const Tree& b, std::int32_t ib, bool a_is_start,
+                                    PlanResult& r) const {
+  std::vector<VectorX> pa, pb;
+  for (std::int32_t i = ia; i >= 0; i = a.parent[static_cast<std::size_t>(i)]) pa.push_back(a.states[static_cast<std::size_t>(i)]);
+  for (std::int32_t i = ib; i >= 0; i = b.parent[static_cast<std::size_t>(i)]) pb.push_back(b.states[static_cast<std::size_t>(i)]);
+  std::reverse(pa.begin(), pa.end());  // root_a ... ia
+  // pb: ib ... root_b; ib equals ia's state within the reach tolerance: drop it
+  r.path = pa;
+  r.path.insert(r.path.end(), pb.begin() + 1, pb.end());
+  if (!a_is_start) std::reverse(r.path.begin(), r.path.end());
+}
+
+PlanResult RrtConnectPlanner::plan(const std::vector<VectorX>& starts, const std::vector<VectorX>& goals) {
+  PlanResult r;
+  const auto t0 = Clock::now();
+  rng_.seed(settings_.seed);
+  ws_.ik = IkWorkspace(settings_.seed);
+  const BimanualSystem& sys = *sys_;
+  auto finish = [&](PlanStatus st) -> PlanResult {
+    r.status = st;
+    r.stats.start_tree = trees_[0].states.size();
+    r.stats.goal_tree = trees_[1].states.size();
+    r.stats.time_total = seconds(t0, Clock::now());
+    return std::move(r);
+  };
+  if (starts.empty() || goals.empty()) {
+    r.message = "empty start or goal set";
+    return finish(PlanStatus::kInvalidInput);
+  }
+  if (!(settings_.time_limit > 0.0) || !(settings_.range > 0.0) || !(settings_.interpolation.joint_step > 0.0)) {
+    r.message = "time_limit, range and joint_step must be > 0";
+    return finish(PlanStatus::kInvalidInput);
+  }
+  for (auto& t : trees_) {
+    t.clear();
+    t.states.reserve(settings_.reserve_nodes);
+    t.parent.reserve(settings_.reserve_nodes);
+    t.root.reserve(settings_.reserve_nodes);
+    t.kd.reserve(settings_.reserve_nodes);
+  }
+  for (const auto& q : starts) trees_[0].add(q, -1);
+  for (const auto& q : goals) trees_[1].add(q, -1);
+  r.stats.start_roots = starts.size();
+  r.stats.goal_roots = goals.size();
+  // A start that is a goal: the trivial path.
+  for (std::size_t i = 0; i < starts.size(); ++i)
+    for (std::size_t j = 0; j < goals.size(); ++j)
+      if (wrappedInf(sys, starts[i], goals[j]) <= settings_.interpolation.reach_tolerance) {
+        r.path = {starts[i]};
+        return finish(PlanStatus::kSolved);
+      }
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_limit));
+  Tree* A = &trees_[0];
+  Tree* B = &trees_[1];
+  bool a_is_start = true;
+  VectorX q_rand;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  while (true) {
+    if (settings_.cancel && settings_.cancel->load(std::memory_order_relaxed)) return finish(PlanStatus::kCancelled);
+    if (Clock::now() >= deadline) return finish(PlanStatus::kTimeout);
+    if (r.stats.iterations >= settings_.max_iterations) return finish(PlanStatus::kIterationLimit);
+    if (A->states.size() + B->states.size() >= settings_.max_nodes) return finish(PlanStatus::kNodeLimit);
+    ++r.stats.iterations;
+    const auto ts = Clock::now();
+    bool have_sample;
+    if (unit(rng_) < settings_.goal_bias) {
+      // a root of the other tree
+      const std::size_t roots = a_is_start ? goals.size() : starts.size();
+      q_rand = B->states[static_cast<std::size_t>(rng_() % roots)];
+      have_sample = true;
+    } else {
+      have_sample = sample(q_rand, r);
+    }
+    r.stats.time_sampling += seconds(ts, Clock::now());
+    if (have_sample) {
+      std::int32_t a_last = -1;
+      const Grow ga = grow(*A, q_rand, false, r, a_last);
+      if (ga != Grow::kTrapped) {
+        const VectorX target = A->states[static_cast<std::size_t>(a_last)];
+        std::int32_t b_last = -1;
+        const Grow gb = grow(*B, target, true, r, b_last);
+        if (gb == Grow::kReached) {
+          extractPath(*A, a_last, *B, b_last, a_is_start, r);
+          return finish(PlanStatus::kSolved);
+        }
+      }
+    }
+    std::swap(A, B);
+    a_is_start = !a_is_start;
+  }
+}
+
+double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path) {
+  double len = 0.0;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    double s = 0.0;
+    for (int i = 0; i < path[k].size(); ++i) {
+      const double x = path[k][i] - path[k - 1][i];
+      const double d = sys.wraps(i) ? wrapAngle(x) : x;
+      s += d * d;
+    }
+    len += std::sqrt(s);
+  }
+  return len;
+}
+
+}  // namespace duet
