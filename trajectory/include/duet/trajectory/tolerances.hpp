@@ -15,8 +15,9 @@ inline constexpr double kLpFeasibility = 1e-10;
 inline constexpr double kLpTinyNormal = 1e-300;
 /// A forward-pass step may violate a stage row by this much (relative) before the stage is called infeasible.
 inline constexpr double kForwardSlack = 1e-7;
-/// Default relative tolerance of checkSampledLimits: measured max excess of sampled limits is ~2e-4 with the
-/// default grid (tests/trajectory/test_trajectory.cpp measures it); 1e-3 leaves margin.
+/// Default relative tolerance of checkSampledLimits. With the between-gridpoint guard on (default) the measured
+/// excess at 1 kHz samples is < 1e-9 on the default grid and stays below 1e-3 on coarse (200-point) grids, where
+/// the velocity check between gridpoints is sampled (tests/trajectory/test_trajectory.cpp measures both).
 inline constexpr double kDefaultLimitCheck = 1e-3;
 
 }  // namespace duet::trajectory_tol
