@@ -1,0 +1,20 @@
+#include "duet/kinematics/ik_factory.hpp"
+
+#include <stdexcept>
+
+namespace duet {
+
+const char* to_string(IkMethod m) {
+  switch (m) {
+    case IkMethod::kAuto: return "auto";
+    case IkMethod::kDls: return "dls";
+  }
+  return "?";
+}
+
+std::unique_ptr<IkSolver> makeIkSolver(std::shared_ptr<const RobotModel> model, const IkFactorySettings& settings) {
+  if (!model) throw std::invalid_argument("makeIkSolver: null model");
+  return std::make_unique<DlsIkSolver>(std::move(model), settings.dls);
+}
+
+}  // namespace duet
