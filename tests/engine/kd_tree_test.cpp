@@ -1,0 +1,438 @@
+// Laws of the weighted wrapped metric (paper eq. 8) and of the exact nearest-neighbour containers: the k-d tree
+// must agree with a brute-force scan written here, for every query, under interleaved inserts and queries.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "alloc_counter.hpp"
+#include "duet/engine/kd_tree.hpp"
+#include "duet/engine/metric.hpp"
+
+namespace {
+
+using duet::KdTree;
+using duet::LinearScan;
+using duet::Neighbor;
+using duet::WeightedWrappedMetric;
+constexpr double kPi = std::numbers::pi;
+
+// Distances agree to this (relative to max(1, d)); the tree normalises wrapped coordinates, so it may differ
+// from the reference in the last bits.
+constexpr double kTol = 1e-12;
+
+bool close(double a, double b) { return std::abs(a - b) <= kTol * std::max(1.0, std::abs(b)); }
+
+struct Config {
+  int dim;
+  bool weighted;
+  bool wrapped;
+};
+
+WeightedWrappedMetric makeMetric(const Config& c, std::mt19937_64& rng) {
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(c.dim);
+  std::uint32_t mask = 0;
+  std::uniform_real_distribution<double> wdist(0.2, 3.0);
+  if (c.weighted) {
+    for (int i = 0; i < c.dim; ++i) w[i] = wdist(rng);
+  }
+  if (c.wrapped) {
+    // Roughly a third of the dimensions wrap, always including the first and the last.
+    for (int i = 0; i < c.dim; ++i) {
+      if (i == 0 || i == c.dim - 1 || rng() % 3 == 0) mask |= std::uint32_t{1} << i;
+    }
+  }
+  return WeightedWrappedMetric(w, mask);
+}
+
+// Mixed data: uniform in a box, clusters, exact duplicates, values exactly on ±π and (wrapped dims) whole turns
+// away from the principal range.
+class PointSource {
+ public:
+  PointSource(int dim, std::mt19937_64& rng) : dim_(dim), rng_(rng) {}
+
+  Eigen::VectorXd next() {
+    Eigen::VectorXd q(dim_);
+    const std::uint64_t kind = rng_() % 10;
+    std::uniform_real_distribution<double> box(-kPi, kPi);
+    if (kind == 0 && !history_.empty()) {
+      return history_[rng_() % history_.size()];  // exact duplicate
+    }
+    if (kind <= 3 && !history_.empty()) {
+      // Short step from an earlier point (tree-like growth).
+      std::normal_distribution<double> step(0.0, 0.05);
+      q = history_[rng_() % history_.size()];
+      for (int i = 0; i < dim_; ++i) q[i] += step(rng_);
+    } else {
+      for (int i = 0; i < dim_; ++i) q[i] = box(rng_);
+    }
+    if (kind == 4) {
+      for (int i = 0; i < dim_; ++i) {
+        const std::uint64_t r = rng_() % 4;
+        if (r == 0) q[i] = kPi;
+        if (r == 1) q[i] = -kPi;
+        if (r == 2) q[i] += 2.0 * kPi * static_cast<double>(static_cast<int>(rng_() % 5) - 2);
+      }
+    }
+    history_.push_back(q);
+    return q;
+  }
+
+ private:
+  int dim_;
+  std::mt19937_64& rng_;
+  std::vector<Eigen::VectorXd> history_;
+};
+
+std::vector<double> bruteDistances(const std::vector<Eigen::VectorXd>& pts, const WeightedWrappedMetric& m,
+                                   const Eigen::VectorXd& q) {
+  std::vector<double> d;
+  d.reserve(pts.size());
+  for (const auto& p : pts) d.push_back(m.distance(q, p));
+  std::sort(d.begin(), d.end());
+  return d;
+}
+
+void checkAgainstBruteForce(const KdTree& tree, const LinearScan& scan, const std::vector<Eigen::VectorXd>& pts,
+                            const Eigen::VectorXd& q, int k, double r, std::vector<Neighbor>& out) {
+  const WeightedWrappedMetric& m = tree.metric();
+  const std::vector<double> brute = bruteDistances(pts, m, q);
+
+  const Neighbor nn = tree.nearest(q);
+  if (pts.empty()) {
+    REQUIRE(nn.index == duet::kNoNeighbor);
+    REQUIRE(std::isinf(nn.distance));
+  } else {
+    REQUIRE(nn.index < pts.size());
+    REQUIRE(close(nn.distance, brute.front()));
+    REQUIRE(close(m.distance(q, pts[nn.index]), nn.distance));
+    const Neighbor ls = scan.nearest(q);
+    REQUIRE(close(ls.distance, brute.front()));
+  }
+
+  const std::size_t expected = std::min<std::size_t>(static_cast<std::size_t>(k), pts.size());
+  tree.kNearest(q, k, out);
+  REQUIRE(out.size() == expected);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    REQUIRE(close(out[i].distance, brute[i]));
+    REQUIRE(close(m.distance(q, pts[out[i].index]), out[i].distance));
+    if (i > 0) REQUIRE(out[i - 1].distance <= out[i].distance);
+  }
+  std::vector<std::uint32_t> seen;
+  for (const Neighbor& n : out) seen.push_back(n.index);
+  std::sort(seen.begin(), seen.end());
+  REQUIRE(std::adjacent_find(seen.begin(), seen.end()) == seen.end());  // no index reported twice
+
+  scan.kNearest(q, k, out);
+  REQUIRE(out.size() == expected);
+  for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(close(out[i].distance, brute[i]));
+
+  const auto within = static_cast<std::size_t>(std::upper_bound(brute.begin(), brute.end(), r) - brute.begin());
+  tree.radius(q, r, out);
+  REQUIRE(out.size() == within);
+  for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(close(out[i].distance, brute[i]));
+  scan.radius(q, r, out);
+  REQUIRE(out.size() == within);
+}
+
+}  // namespace
+
+TEST_CASE("the wrapped weighted metric is symmetric, satisfies the triangle inequality and ignores whole turns "
+          "only on wrapped dimensions",
+          "[engine][metric]") {
+  const std::uint64_t seed = GENERATE(11U, 12U, 13U);
+  CAPTURE(seed);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-3.0 * kPi, 3.0 * kPi);
+  for (int dim = 6; dim <= 16; ++dim) {
+    CAPTURE(dim);
+    const WeightedWrappedMetric m = makeMetric({dim, true, true}, rng);
+    for (int trial = 0; trial < 200; ++trial) {
+      Eigen::VectorXd a(dim), b(dim), c(dim);
+      for (int i = 0; i < dim; ++i) {
+        a[i] = u(rng);
+        b[i] = u(rng);
+        c[i] = u(rng);
+      }
+      const double ab = m.distance(a, b);
+      REQUIRE(m.distance(a, a) == 0.0);
+      REQUIRE(ab >= 0.0);
+      REQUIRE(ab == Approx(m.distance(b, a)).epsilon(1e-14));
+      REQUIRE(m.distance(a, c) <= ab + m.distance(b, c) + 1e-12);
+      REQUIRE(ab * ab == Approx(m.squaredDistance(a, b)).epsilon(1e-12));
+
+      // difference(): wrapped components in (-π, π], weighted norm equals the distance, b = a + diff (mod 2π).
+      Eigen::VectorXd diff(dim);
+      m.difference(a, b, diff);
+      double sum = 0.0;
+      for (int i = 0; i < dim; ++i) {
+        sum += m.squaredWeight(i) * diff[i] * diff[i];
+        if (m.wraps(i)) {
+          REQUIRE(diff[i] > -kPi);
+          REQUIRE(diff[i] <= kPi);
+          REQUIRE(std::abs(duet::wrapAngle(a[i] + diff[i] - b[i])) < 1e-12);
+        } else {
+          REQUIRE(diff[i] == b[i] - a[i]);
+        }
+      }
+      REQUIRE(std::sqrt(sum) == Approx(ab).epsilon(1e-12));
+
+      // q + 2πn on a wrapped dimension is the same configuration; on a plain one it is 2π|n| w_i away.
+      const int i = static_cast<int>(rng() % static_cast<std::uint64_t>(dim));
+      const double turns = static_cast<double>(static_cast<int>(rng() % 5) - 2);
+      Eigen::VectorXd shifted = a;
+      shifted[i] += 2.0 * kPi * turns;
+      if (m.wraps(i)) {
+        REQUIRE(m.distance(shifted, b) == Approx(ab).margin(1e-12));
+        REQUIRE(m.distance(shifted, a) < 1e-12);
+      } else {
+        REQUIRE(m.distance(shifted, a) == Approx(2.0 * kPi * std::abs(turns) * m.weight(i)).margin(1e-12));
+      }
+    }
+  }
+}
+
+TEST_CASE("wrapAngle maps into (-pi, pi] and keeps in-range angles bit-exact", "[engine][metric]") {
+  REQUIRE(duet::wrapAngle(kPi) == kPi);
+  REQUIRE(duet::wrapAngle(-kPi) == Approx(kPi));
+  REQUIRE(duet::wrapAngle(0.5) == 0.5);
+  REQUIRE(duet::wrapAngle(-0.5) == -0.5);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-50.0, 50.0);
+  for (int i = 0; i < 10000; ++i) {
+    const double x = u(rng);
+    const double w = duet::wrapAngle(x);
+    REQUIRE(w > -kPi);
+    REQUIRE(w <= kPi);
+    const double turns = (x - w) / duet::kTwoPi;
+    REQUIRE(std::abs(turns - std::round(turns)) < 1e-12);
+  }
+}
+
+TEST_CASE("the metric rejects bad dimensions, weights and wrap masks", "[engine][metric]") {
+  REQUIRE_THROWS_AS(WeightedWrappedMetric(0), std::invalid_argument);
+  REQUIRE_THROWS_AS(WeightedWrappedMetric(duet::kMaxDof + 1), std::invalid_argument);
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(6);
+  REQUIRE_NOTHROW(WeightedWrappedMetric(w, duet::wrapMaskOf({0, 5})));
+  REQUIRE_THROWS_AS(WeightedWrappedMetric(w, duet::wrapMaskOf({6})), std::invalid_argument);
+  w[2] = 0.0;
+  REQUIRE_THROWS_AS(WeightedWrappedMetric(w, 0), std::invalid_argument);
+  w[2] = std::numeric_limits<double>::quiet_NaN();
+  REQUIRE_THROWS_AS(WeightedWrappedMetric(w, 0), std::invalid_argument);
+}
+
+TEST_CASE("the k-d tree returns the same nearest, k-nearest and radius results as brute force across dimensions, "
+          "weights and wrapping under interleaved inserts and queries",
+          "[engine][kd_tree]") {
+  const bool weighted = GENERATE(false, true);
+  const bool wrapped = GENERATE(false, true);
+  const std::uint64_t seed = GENERATE(101U, 202U);
+  for (int dim = 6; dim <= 16; dim += (dim < 14 ? 2 : 1)) {
+    const std::uint64_t run_seed = seed * 1000U + static_cast<std::uint64_t>(dim);
+    CAPTURE(dim, weighted, wrapped, run_seed);
+    std::mt19937_64 rng(run_seed);
+    const WeightedWrappedMetric m = makeMetric({dim, weighted, wrapped}, rng);
+    KdTree tree(m);
+    LinearScan scan(m);
+    PointSource source(dim, rng);
+    std::vector<Eigen::VectorXd> pts;
+    std::vector<Neighbor> out;
+    std::uniform_real_distribution<double> radius_scale(0.0, 1.5);
+
+    auto query = [&](const Eigen::VectorXd& q) {
+      const int k = 1 + static_cast<int>(rng() % 24);
+      // Radius relative to the nearest distance, so results are neither always empty nor everything.
+      const double r = pts.empty() ? 1.0 : radius_scale(rng) * (m.distance(q, pts[rng() % pts.size()]) * 0.5 + 0.1);
+      checkAgainstBruteForce(tree, scan, pts, q, k, r, out);
+    };
+
+    query(source.next());  // empty containers
+    const int n = 1200;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::VectorXd p = source.next();
+      REQUIRE(tree.insert(p) == static_cast<std::uint32_t>(i));
+      REQUIRE(scan.insert(p) == static_cast<std::uint32_t>(i));
+      pts.push_back(p);
+      if (i < 40 || i % 20 == 0) {
+        query(source.next());      // fresh query point (may itself be a duplicate or on ±π)
+        query(pts[rng() % pts.size()]);  // exactly a stored point
+      }
+    }
+    REQUIRE(tree.size() == static_cast<std::size_t>(n));
+    for (int i = 0; i < n; i += 97) REQUIRE(tree.point(static_cast<std::uint32_t>(i)) == pts[static_cast<std::size_t>(i)]);
+  }
+}
+
+TEST_CASE("k larger than the tree returns every point, and k = 0 or an empty tree returns nothing",
+          "[engine][kd_tree]") {
+  std::mt19937_64 rng(7);
+  const WeightedWrappedMetric m = makeMetric({14, true, true}, rng);
+  KdTree tree(m);
+  std::vector<Neighbor> out;
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(14);
+  tree.kNearest(q, 5, out);
+  REQUIRE(out.empty());
+  tree.radius(q, 100.0, out);
+  REQUIRE(out.empty());
+  REQUIRE(tree.nearest(q).index == duet::kNoNeighbor);
+  REQUIRE(tree.depth() == 0);
+
+  PointSource source(14, rng);
+  std::vector<Eigen::VectorXd> pts;
+  for (int i = 0; i < 50; ++i) {
+    pts.push_back(source.next());
+    tree.insert(pts.back());
+  }
+  tree.kNearest(q, 80, out);
+  REQUIRE(out.size() == 50);
+  const std::vector<double> brute = bruteDistances(pts, m, q);
+  for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(close(out[i].distance, brute[i]));
+  tree.kNearest(q, 0, out);
+  REQUIRE(out.empty());
+  tree.kNearest(q, -3, out);
+  REQUIRE(out.empty());
+  tree.radius(q, -1.0, out);
+  REQUIRE(out.empty());
+
+  tree.clear();
+  REQUIRE(tree.empty());
+  REQUIRE(tree.nearest(q).index == duet::kNoNeighbor);
+  REQUIRE(tree.insert(pts[0]) == 0U);
+  REQUIRE(tree.nearest(pts[0]).distance == 0.0);
+}
+
+TEST_CASE("many identical points and points inserted along a line keep the tree exact and shallow",
+          "[engine][kd_tree]") {
+  const std::uint64_t seed = GENERATE(31U, 32U);
+  CAPTURE(seed);
+  std::mt19937_64 rng(seed);
+  const WeightedWrappedMetric m = makeMetric({14, true, true}, rng);
+  KdTree tree(m);
+  LinearScan scan(m);
+  std::vector<Eigen::VectorXd> pts;
+  std::vector<Neighbor> out;
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  Eigen::VectorXd same(14);
+  for (int i = 0; i < 14; ++i) same[i] = u(rng);
+  same[0] = kPi;  // a duplicate sitting exactly on the wrap boundary
+  // 300 copies of one point, then 6000 points marching monotonically along a line (the worst insertion order
+  // for an unbalanced incremental k-d tree), then duplicates again.
+  for (int i = 0; i < 300; ++i) pts.push_back(same);
+  Eigen::VectorXd dir(14);
+  for (int i = 0; i < 14; ++i) dir[i] = u(rng) * 0.001;
+  for (int i = 0; i < 6000; ++i) pts.push_back(same + dir * static_cast<double>(i));
+  for (int i = 0; i < 300; ++i) pts.push_back(same);
+  std::vector<Eigen::VectorXd> inserted;
+  for (const auto& p : pts) {
+    tree.insert(p);
+    scan.insert(p);
+    inserted.push_back(p);
+    if (inserted.size() % 400 == 0) {
+      for (int t = 0; t < 3; ++t) {
+        Eigen::VectorXd q = inserted[rng() % inserted.size()];
+        for (int i = 0; i < 14; ++i) q[i] += 0.01 * u(rng);
+        checkAgainstBruteForce(tree, scan, inserted, q, 1 + static_cast<int>(rng() % 20), 0.05, out);
+      }
+    }
+  }
+  // Balanced: far below the 6600 / 8 = 825 levels of a chain; the scapegoat rule (0.8) gives <= ~log_1.25(n).
+  REQUIRE(tree.depth() <= 40);
+  REQUIRE(tree.rebuildCount() > 0);
+  tree.kNearest(same, 700, out);
+  REQUIRE(out.size() == 700);
+  for (std::size_t i = 0; i < 601; ++i) REQUIRE(out[i].distance == 0.0);  // 600 copies plus the line's start
+  REQUIRE(out[601].distance > 0.0);
+  // The radius is inclusive: r = 0 returns exactly the copies.
+  tree.radius(same, 0.0, out);
+  REQUIRE(out.size() == 601);
+  scan.radius(same, 0.0, out);
+  REQUIRE(out.size() == 601);
+}
+
+TEST_CASE("inserting within the reserved capacity and querying allocate nothing", "[engine][kd_tree][alloc]") {
+  std::mt19937_64 rng(77);
+  const WeightedWrappedMetric m = makeMetric({14, true, true}, rng);
+  PointSource source(14, rng);
+  const int n = 5000;
+  std::vector<Eigen::VectorXd> pts;
+  for (int i = 0; i < n; ++i) pts.push_back(source.next());
+  // Queries passed as the engine's inline-storage vector type must bind without a temporary copy.
+  std::vector<duet::VectorX> queries;
+  for (int i = 0; i < 200; ++i) queries.emplace_back(source.next());
+
+  KdTree tree(m);
+  LinearScan scan(m);
+  tree.reserve(n);
+  scan.reserve(n);
+  std::vector<Neighbor> out;
+  out.reserve(64);
+  double checksum = 0.0;
+  {
+    duet::test::AllocationScope scope;
+    for (int i = 0; i < n; ++i) {
+      tree.insert(pts[static_cast<std::size_t>(i)]);
+      scan.insert(pts[static_cast<std::size_t>(i)]);
+      if (i % 50 == 0) {  // interleaved queries, as the planner does
+        checksum += tree.nearest(queries[static_cast<std::size_t>(i) % queries.size()]).distance;
+      }
+    }
+    REQUIRE(scope.allocations() == 0);
+  }
+  REQUIRE(tree.rebuildCount() > 0);  // the rebuild path ran inside the scope too
+  {
+    duet::test::AllocationScope scope;
+    for (const auto& q : queries) {
+      checksum += tree.nearest(q).distance + scan.nearest(q).distance;
+      tree.kNearest(q, 10, out);
+      scan.kNearest(q, 10, out);
+      tree.radius(q, 0.3, out);
+      scan.radius(q, 0.3, out);
+    }
+    REQUIRE(scope.allocations() == 0);
+  }
+  REQUIRE(std::isfinite(checksum));
+}
+
+TEST_CASE("concurrent queries on a shared tree give the serial answers", "[engine][kd_tree][threads]") {
+  std::mt19937_64 rng(99);
+  const WeightedWrappedMetric m = makeMetric({14, true, true}, rng);
+  PointSource source(14, rng);
+  KdTree tree(m);
+  for (int i = 0; i < 3000; ++i) tree.insert(source.next());
+  std::vector<Eigen::VectorXd> queries;
+  for (int i = 0; i < 400; ++i) queries.push_back(source.next());
+  std::vector<double> serial;
+  for (const auto& q : queries) serial.push_back(tree.nearest(q).distance);
+  std::vector<double> a(queries.size()), b(queries.size());
+  const KdTree& shared = tree;
+  std::thread t1([&] {
+    for (std::size_t i = 0; i < queries.size(); ++i) a[i] = shared.nearest(queries[i]).distance;
+  });
+  std::thread t2([&] {
+    for (std::size_t i = queries.size(); i-- > 0;) b[i] = shared.nearest(queries[i]).distance;
+  });
+  t1.join();
+  t2.join();
+  REQUIRE(a == serial);
+  REQUIRE(b == serial);
+}
+
+TEST_CASE("points of the wrong size or with non-finite coordinates are rejected", "[engine][kd_tree]") {
+  const WeightedWrappedMetric m(8);
+  KdTree tree(m);
+  LinearScan scan(m);
+  const Eigen::VectorXd wrong = Eigen::VectorXd::Zero(7);
+  REQUIRE_THROWS_AS(tree.insert(wrong), std::invalid_argument);
+  REQUIRE_THROWS_AS(scan.insert(wrong), std::invalid_argument);
+  REQUIRE_THROWS_AS((void)tree.nearest(wrong), std::invalid_argument);
+  Eigen::VectorXd nan = Eigen::VectorXd::Zero(8);
+  nan[3] = std::numeric_limits<double>::quiet_NaN();
+  REQUIRE_THROWS_AS(tree.insert(nan), std::invalid_argument);
+  REQUIRE(tree.empty());
+}
