@@ -63,6 +63,8 @@ CollisionContext::CollisionContext(const CollisionWorld& world) : world_(&world)
     P.p = s.X_PS.translation();
     P.c = P.R * s.bound_center + P.p;
   }
+  body_c_.resize(world.bodies_.size());
+  for (std::size_t i = 0; i < world.bodies_.size(); ++i) body_c_[i] = world.bodies_[i].bound_center;
 }
 
 int CollisionWorld::bodyIndex(const std::string& name) const {
@@ -209,6 +211,24 @@ Expected<CollisionWorld> CollisionWorld::create(const BimanualSetup& setup, cons
     std::stable_sort(w.moving_[a].begin(), w.moving_[a].end(), [](auto x, auto y) { return x.second < y.second; });
   }
 
+  // Body bounding spheres (parent frame) enclosing the shapes' bounding spheres.
+  for (std::size_t bi = 0; bi < w.bodies_.size(); ++bi) {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo;
+    for (const CollisionShape& s : w.shapes_) {
+      if (s.body != static_cast<int>(bi)) continue;
+      const Eigen::Vector3d c = s.X_PS * s.bound_center;
+      lo = lo.cwiseMin(c - Eigen::Vector3d::Constant(s.bound_radius));
+      hi = hi.cwiseMax(c + Eigen::Vector3d::Constant(s.bound_radius));
+    }
+    CollisionBody& B = w.bodies_[bi];
+    B.bound_center = 0.5 * (lo + hi);
+    B.bound_radius = 0.0;
+    for (const CollisionShape& s : w.shapes_)
+      if (s.body == static_cast<int>(bi))
+        B.bound_radius = std::max(B.bound_radius, (s.X_PS * s.bound_center - B.bound_center).norm() + s.bound_radius);
+  }
+
   // Allowed-collision matrix: structural rules, then the setup's pairs.
   const std::size_t nb = w.bodies_.size();
   w.allowed_.assign(nb * nb, 0);
@@ -285,6 +305,18 @@ Expected<CollisionWorld> CollisionWorld::create(const BimanualSetup& setup, cons
       if (x.kind == BodyKind::kObstacle || y.kind == BodyKind::kObstacle) cls = PairClass::kScene;
       else if (x.kind == BodyKind::kObject || y.kind == BodyKind::kObject) cls = PairClass::kObject;
       else if (x.arm != y.arm) cls = PairClass::kArmArm;
+      CandidateBodyPair bp;
+      bp.a = static_cast<std::uint16_t>(bi);
+      bp.b = static_cast<std::uint16_t>(bj);
+      if (x.kind == BodyKind::kObstacle) std::swap(bp.a, bp.b);
+      bp.cls = cls;
+      bp.b_static = w.bodies_[bp.b].kind == BodyKind::kObstacle;
+      {
+        const double ra = w.bodies_[bp.a].bound_radius;
+        const double rb = bp.b_static ? 0.0 : w.bodies_[bp.b].bound_radius;
+        bp.reach2 = (ra + rb + w.padding_) * (ra + rb + w.padding_);
+      }
+      bp.begin = static_cast<std::uint32_t>(w.pairs_.size());
       for (int sa : shapes_of[bi]) {
         for (int sb : shapes_of[bj]) {
           CandidatePair p;
@@ -318,22 +350,43 @@ Expected<CollisionWorld> CollisionWorld::create(const BimanualSetup& setup, cons
           w.pairs_.push_back(p);
         }
       }
+      bp.end = static_cast<std::uint32_t>(w.pairs_.size());
+      w.body_pairs_.push_back(bp);
     }
   }
-  std::stable_sort(w.pairs_.begin(), w.pairs_.end(),
-                   [](const CandidatePair& p, const CandidatePair& q) { return classRank(p.cls) < classRank(q.cls); });
+  std::stable_sort(w.body_pairs_.begin(), w.body_pairs_.end(), [](const CandidateBodyPair& p, const CandidateBodyPair& q) {
+    return classRank(p.cls) < classRank(q.cls);
+  });
+  std::vector<std::vector<std::uint32_t>> shape_order(w.body_pairs_.size());
+  for (std::size_t k = 0; k < w.body_pairs_.size(); ++k)
+    for (std::uint32_t i = w.body_pairs_[k].begin; i < w.body_pairs_[k].end; ++i) shape_order[k].push_back(i);
+  w.rebuildPairs(shape_order);
   if (options.ordering_samples > 0) w.orderPairs(options);
   return w;
 }
 
+void CollisionWorld::rebuildPairs(const std::vector<std::vector<std::uint32_t>>& shape_order) {
+  // Lays the shape pairs out contiguously in body-pair order (shape_order[k] lists body pair k's shape pairs).
+  std::vector<CandidatePair> pairs;
+  pairs.reserve(pairs_.size());
+  for (std::size_t k = 0; k < body_pairs_.size(); ++k) {
+    body_pairs_[k].begin = static_cast<std::uint32_t>(pairs.size());
+    for (std::uint32_t i : shape_order[k]) pairs.push_back(pairs_[i]);
+    body_pairs_[k].end = static_cast<std::uint32_t>(pairs.size());
+  }
+  pairs_ = std::move(pairs);
+}
+
 void CollisionWorld::orderPairs(const CollisionWorldOptions& options) {
-  // Greedy set cover over seeded random states: repeatedly take the pair that collides in the most states not yet
-  // covered by the pairs before it, so that isValid on a colliding state exits after few pairs. Pairs that never
-  // add coverage keep the static class order after the covering ones.
+  // Greedy set cover over seeded random states: repeatedly take the body pair that collides in the most states
+  // not yet covered by the body pairs before it, so that isValid on a colliding state exits after few pairs.
+  // Body pairs that never add coverage keep the static class order after the covering ones. Within a body
+  // pair, shape pairs are sorted by how often they collide.
   const int ns = options.ordering_samples;
   const std::size_t words = (static_cast<std::size_t>(ns) + 63) / 64;
-  const std::size_t np = pairs_.size();
-  std::vector<std::uint64_t> hits(np * words, 0);
+  const std::size_t nbp = body_pairs_.size();
+  std::vector<std::uint64_t> hits(nbp * words, 0);
+  std::vector<int> shape_hits(pairs_.size(), 0);
   std::mt19937_64 rng(options.ordering_seed);
   CollisionContext ctx(*this);
   VectorX q[2];
@@ -347,17 +400,25 @@ void CollisionWorld::orderPairs(const CollisionWorldOptions& options) {
       }
     }
     updatePoses(q[0], q[1], ctx);
-    for (std::size_t k = 0; k < np; ++k)
-      if (pairCollides(pairs_[k], ctx)) hits[k * words + static_cast<std::size_t>(s) / 64] |= std::uint64_t{1} << (s % 64);
+    for (std::size_t k = 0; k < nbp; ++k) {
+      bool any = false;
+      for (std::uint32_t i = body_pairs_[k].begin; i < body_pairs_[k].end; ++i) {
+        if (pairCollides(pairs_[i], ctx)) {
+          ++shape_hits[i];
+          any = true;
+        }
+      }
+      if (any) hits[k * words + static_cast<std::size_t>(s) / 64] |= std::uint64_t{1} << (s % 64);
+    }
   }
   std::vector<std::uint64_t> covered(words, 0);
-  std::vector<bool> taken(np, false);
-  std::vector<CandidatePair> ordered;
-  ordered.reserve(np);
+  std::vector<bool> taken(nbp, false);
+  std::vector<std::size_t> order;
+  order.reserve(nbp);
   for (;;) {
-    std::size_t best = np;
+    std::size_t best = nbp;
     int best_gain = 0;
-    for (std::size_t k = 0; k < np; ++k) {
+    for (std::size_t k = 0; k < nbp; ++k) {
       if (taken[k]) continue;
       int gain = 0;
       for (std::size_t wd = 0; wd < words; ++wd) gain += std::popcount(hits[k * words + wd] & ~covered[wd]);
@@ -366,14 +427,24 @@ void CollisionWorld::orderPairs(const CollisionWorldOptions& options) {
         best = k;
       }
     }
-    if (best == np) break;
+    if (best == nbp) break;
     taken[best] = true;
-    ordered.push_back(pairs_[best]);
+    order.push_back(best);
     for (std::size_t wd = 0; wd < words; ++wd) covered[wd] |= hits[best * words + wd];
   }
-  for (std::size_t k = 0; k < np; ++k)
-    if (!taken[k]) ordered.push_back(pairs_[k]);
-  pairs_ = std::move(ordered);
+  for (std::size_t k = 0; k < nbp; ++k)
+    if (!taken[k]) order.push_back(k);
+  std::vector<CandidateBodyPair> body_pairs;
+  std::vector<std::vector<std::uint32_t>> shape_order;
+  for (std::size_t k : order) {
+    body_pairs.push_back(body_pairs_[k]);
+    std::vector<std::uint32_t> idx;
+    for (std::uint32_t i = body_pairs_[k].begin; i < body_pairs_[k].end; ++i) idx.push_back(i);
+    std::stable_sort(idx.begin(), idx.end(), [&](std::uint32_t x, std::uint32_t y) { return shape_hits[x] > shape_hits[y]; });
+    shape_order.push_back(std::move(idx));
+  }
+  body_pairs_ = std::move(body_pairs);
+  rebuildPairs(shape_order);
 }
 
 void CollisionWorld::updatePoses(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
@@ -403,6 +474,13 @@ void CollisionWorld::updatePoses(const Eigen::Ref<const VectorX>& q_left, const 
       P.c.noalias() = P.R * s.bound_center;
       P.c += P.p;
     }
+  }
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const CollisionBody& B = bodies_[bi];
+    if (B.arm < 0) continue;
+    const ArmSetup& arm = setup_->arms[B.arm];
+    const Eigen::Isometry3d& X_BL = ctx.X_BL_[B.arm][static_cast<std::size_t>(B.link)];
+    ctx.body_c_[bi] = arm.X_WB * (X_BL * B.bound_center);
   }
 }
 
@@ -487,16 +565,32 @@ double CollisionWorld::pairDistance(const CandidatePair& pair, const CollisionCo
   }
 }
 
+bool CollisionWorld::bodyPairCollides(const CandidateBodyPair& bp, const CollisionContext& ctx) const {
+  const Eigen::Vector3d& ca = ctx.body_c_[bp.a];
+  if (bp.b_static) {
+    // Obstacles are single shapes: a's body sphere against the obstacle's box.
+    const CollisionShape& B = shapes_[pairs_[bp.begin].b];
+    const CollisionContext::ShapePose& PB = ctx.poses_[pairs_[bp.begin].b];
+    const Eigen::Vector3d c = PB.R.transpose() * (ca - PB.p) - B.box_center;
+    if (narrow::pointBoxDistance2(c, B.box_half) > bp.reach2) return false;
+  } else if ((ca - ctx.body_c_[bp.b]).squaredNorm() > bp.reach2) {
+    return false;
+  }
+  for (std::uint32_t i = bp.begin; i < bp.end; ++i)
+    if (pairCollides(pairs_[i], ctx)) return true;
+  return false;
+}
+
 bool CollisionWorld::isValid(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
                              CollisionContext& ctx) const {
   updatePoses(q_left, q_right, ctx);
-  const std::uint32_t n = static_cast<std::uint32_t>(pairs_.size());
+  const std::uint32_t n = static_cast<std::uint32_t>(body_pairs_.size());
   if (n == 0) return true;
   const std::uint32_t first = ctx.last_hit_ < n ? ctx.last_hit_ : 0;
-  if (pairCollides(pairs_[first], ctx)) return false;
+  if (bodyPairCollides(body_pairs_[first], ctx)) return false;
   for (std::uint32_t k = 0; k < n; ++k) {
     if (k == first) continue;
-    if (pairCollides(pairs_[k], ctx)) {
+    if (bodyPairCollides(body_pairs_[k], ctx)) {
       ctx.last_hit_ = k;
       return false;
     }

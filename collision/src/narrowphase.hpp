@@ -6,6 +6,7 @@
 // closest-point step follows the Voronoi-region case analysis of C. Ericson, "Real-Time Collision Detection"
 // (2005), ch. 5.1. Spheres are handled as a point core plus a margin, so the GJK only sees polytopes and
 // cylinders, on which it terminates exactly (polytopes) or to a relative tolerance (cylinders).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -17,6 +18,7 @@ namespace duet::narrow {
 inline constexpr int kGjkMaxIterations = 64;
 inline constexpr double kGjkRelativeTolerance = 1e-12;  // on |v|^2 - v.w relative to |v|^2
 inline constexpr double kGjkAbsoluteTolerance2 = 1e-24; // |v|^2 below this: touching / intersecting
+inline constexpr double kFlatTetrahedron = 1e-9;        // 6 x volume / edge^3 below this: degenerate simplex
 
 /// Kernels of a candidate pair, chosen at build time.
 enum Kernel : std::uint8_t { kSphereSphere, kSphereBox, kSphereCylinder, kGjk };
@@ -207,13 +209,17 @@ inline bool closestTetrahedron(Simplex& s, Eigen::Vector3d& v) {
   double best = std::numeric_limits<double>::infinity();
   Simplex best_s;
   bool any_outside = false;
+  // A (nearly) flat tetrahedron cannot enclose the origin reliably: rounding decides the side tests. Treat
+  // every face as a candidate then (the closest face point is the answer).
+  const double edge2 = std::max({(b - a).squaredNorm(), (c - a).squaredNorm(), (d - a).squaredNorm()});
+  const double volume6 = std::abs((b - a).dot((c - a).cross(d - a)));
+  const bool flat = volume6 <= kFlatTetrahedron * edge2 * std::sqrt(edge2);
   for (auto& f : face) {
     const Eigen::Vector3d n = (*f[1] - *f[0]).cross(*f[2] - *f[0]);
     const double side_origin = -f[0]->dot(n);
     const double side_opposite = (*f[3] - *f[0]).dot(n);
-    // The origin is beyond this face when it lies on the other side from the opposite vertex; a flat
-    // tetrahedron (opposite vertex on the plane) makes every face a candidate.
-    if (side_origin * side_opposite < 0.0 || side_opposite == 0.0) {
+    // The origin is beyond this face when it lies on the other side from the opposite vertex.
+    if (flat || side_origin * side_opposite < 0.0) {
       any_outside = true;
       Simplex t;
       const Eigen::Vector3d q = closestTriangle(*f[0], *f[1], *f[2], t);

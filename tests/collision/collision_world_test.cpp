@@ -2,6 +2,7 @@
 #include <set>
 #include <thread>
 
+#include "alloc_counter.hpp"
 #include "collision_test_util.hpp"
 #include "duet/collision/fcl_reference.hpp"
 
@@ -113,5 +114,119 @@ TEST_CASE("the iiwa key configurations are collision-free with the clearances of
     CHECK(std::abs(d.distance * 1e3 - k.clearance_mm) < 1.0);
     // The GJK distance agrees with FCL's exact triangle-mesh distance.
     CHECK(std::abs(reference.meshDistance(ql, qr, mask(PairClass::kScene)) - d.distance) < 1e-6);
+  }
+}
+
+TEST_CASE("a configuration pushed into a shelf collides and the report names the pair", "[collision]") {
+  auto f = loadWorld("dual_iiwa14_shelves", "iiwa_shelves");
+  const CollisionWorld& world = *f.world;
+  CollisionContext ctx(world);
+  const auto& middle = kIiwaKeys[1];
+  const VectorX ql = leftOf(middle);
+  VectorX qr = rightOf(middle);
+  // Lower the right arm's elbow (joint 4) step by step: the forearm comes down onto shelf_1.
+  CollisionReport report;
+  double previous_clearance = world.minimumDistance(ql, qr, ctx, mask(PairClass::kScene)).distance;
+  bool hit = false;
+  for (int step = 1; step <= 200 && !hit; ++step) {
+    qr[1] = rightOf(middle)[1] + 0.005 * step;
+    world.check(ql, qr, ctx, report);
+    hit = report.in_collision;
+    if (!hit) {
+      const double d = world.minimumDistance(ql, qr, ctx, mask(PairClass::kScene)).distance;
+      previous_clearance = d;
+    }
+  }
+  REQUIRE(hit);
+  CHECK_FALSE(world.isValid(ql, qr, ctx));
+  REQUIRE(report.pairs.size() == 1);
+  INFO(report.pairs[0].first << " ~ " << report.pairs[0].second << " (clearance one step before: "
+                             << previous_clearance * 1e3 << " mm)");
+  CHECK(report.pairs[0].first.rfind("right/", 0) == 0);
+  CHECK(report.pairs[0].second.rfind("scene/shelf", 0) == 0);
+  CHECK(report.pairs[0].cls == PairClass::kScene);
+  CHECK(previous_clearance < 0.02);  // the step before contact was close: the contact is where the arm moved
+}
+
+TEST_CASE("two threads sharing one world give the same results as one thread", "[collision]") {
+  auto f = loadWorld("dual_gen3", "gen3_dense", [] {
+    CollisionWorldOptions o;
+    o.held_transform = "T1";
+    return o;
+  }());
+  const CollisionWorld& world = *f.world;
+  std::mt19937_64 rng(42);
+  std::vector<std::pair<VectorX, VectorX>> states;
+  for (int i = 0; i < 2000; ++i)
+    states.emplace_back(randomConfiguration(*f.setup.arms[0].model, rng), randomConfiguration(*f.setup.arms[1].model, rng));
+  auto run = [&](std::vector<int>& out) {
+    CollisionContext ctx(world);
+    out.clear();
+    for (const auto& s : states) {
+      const bool v = world.isValid(s.first, s.second, ctx);
+      const double d = world.minimumDistance(s.first, s.second, ctx).distance;
+      out.push_back(v ? 1 + static_cast<int>(d * 1e6) : 0);
+    }
+  };
+  std::vector<int> serial, t1, t2;
+  run(serial);
+  std::thread a([&] { run(t1); });
+  std::thread b([&] { run(t2); });
+  a.join();
+  b.join();
+  CHECK(t1 == serial);
+  CHECK(t2 == serial);
+  CHECK(std::count(serial.begin(), serial.end(), 0) > 100);
+}
+
+TEST_CASE("isValid allocates nothing after warm-up", "[collision]") {
+  for (const char* setup : {"dual_ur5", "dual_iiwa14_shelves"}) {
+    auto f = loadWorld(setup, std::string(setup) == "dual_ur5" ? "ur5_dense" : "iiwa_shelves");
+    CollisionContext ctx(*f.world);
+    std::mt19937_64 rng(7);
+    std::vector<std::pair<VectorX, VectorX>> states;
+    for (int i = 0; i < 500; ++i)
+      states.emplace_back(randomConfiguration(*f.setup.arms[0].model, rng), randomConfiguration(*f.setup.arms[1].model, rng));
+    int invalid = 0;
+    (void)f.world->isValid(states[0].first, states[0].second, ctx);
+    duet::test::AllocationScope scope;
+    for (const auto& s : states) invalid += f.world->isValid(s.first, s.second, ctx) ? 0 : 1;
+    CHECK(scope.allocations() == 0);
+    CHECK(invalid > 0);
+    CHECK(invalid < 500);
+  }
+}
+
+TEST_CASE("padding p makes a state invalid exactly when its minimum distance is at most p", "[collision]") {
+  for (const char* setup : {"dual_gen3", "dual_iiwa14_shelves"}) {
+    const bool iiwa = std::string(setup) == "dual_iiwa14_shelves";
+    const std::string scene = iiwa ? "iiwa_shelves" : "gen3_sparse";
+    CollisionWorldOptions padded;
+    padded.padding = 0.03;
+    auto plain = loadWorld(setup, scene);
+    auto pad = loadWorld(setup, scene, padded);
+    CollisionContext c0(*plain.world);
+    CollisionContext c1(*pad.world);
+    FclReferenceChecker reference(*plain.world);
+    std::mt19937_64 rng(99);
+    int only_padded = 0;
+    int checked_distances = 0;
+    for (int i = 0; i < 800; ++i) {
+      const VectorX ql = randomConfiguration(*plain.setup.arms[0].model, rng);
+      const VectorX qr = randomConfiguration(*plain.setup.arms[1].model, rng);
+      const double d = plain.world->minimumDistance(ql, qr, c0).distance;
+      const bool v0 = plain.world->isValid(ql, qr, c0);
+      const bool v1 = pad.world->isValid(ql, qr, c1);
+      INFO(setup << " state " << i << " distance " << d);
+      REQUIRE(v0 == (d > 0.0));
+      REQUIRE(v1 == (d > padded.padding));
+      only_padded += (v0 && !v1) ? 1 : 0;
+      // Hulls and boxes only: the GJK distance equals FCL's exact triangle-mesh distance.
+      if (iiwa && v0 && checked_distances < 40) {
+        ++checked_distances;
+        REQUIRE(std::abs(reference.meshDistance(ql, qr) - d) < 1e-6);
+      }
+    }
+    CHECK(only_padded > 10);
   }
 }

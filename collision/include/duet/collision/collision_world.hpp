@@ -61,6 +61,8 @@ struct CollisionBody {
   int arm = -1;    ///< 0 left, 1 right, -1 for the object and obstacles
   int link = -1;   ///< link index in the arm's model (the ee link for a gripper, left ee link for the object)
   int joint = -1;  ///< moving joint carrying the body (-1: the base, welded to the world)
+  Eigen::Vector3d bound_center = Eigen::Vector3d::Zero();  ///< sphere enclosing all its shapes, parent frame
+  double bound_radius = 0.0;                               ///< (m)
 };
 
 /// One convex shape of the world, in its parent frame. Cores: a sphere is its centre point plus `margin`.
@@ -94,6 +96,18 @@ struct CandidatePair {
   bool b_static = false;        ///< b is an obstacle: pre-test a's bounding sphere against b's box
   bool swapped = false;         ///< kernel arguments are (b, a)
   double reach2 = 0.0;          ///< squared pre-test threshold (internal)
+};
+
+/// A body pair that isValid tests: its bounding-sphere pre-test guards the range [begin, end) of
+/// candidatePairs() (all shape pairs of the two bodies). `b` may be an obstacle (a single shape).
+struct CandidateBodyPair {
+  std::uint16_t a = 0;
+  std::uint16_t b = 0;
+  PairClass cls = PairClass::kScene;
+  bool b_static = false;
+  std::uint32_t begin = 0;
+  std::uint32_t end = 0;
+  double reach2 = 0.0;  ///< squared pre-test threshold (internal)
 };
 
 /// One colliding (or closest) body pair, named.
@@ -138,7 +152,8 @@ class CollisionContext {
   const CollisionWorld* world_ = nullptr;
   std::vector<Eigen::Isometry3d> X_BL_[2];
   std::vector<ShapePose> poses_;
-  std::uint32_t last_hit_ = 0;  // candidate pair that collided last: tested first (move-to-front of one)
+  std::vector<Eigen::Vector3d> body_c_;  // world centre of every body's bounding sphere
+  std::uint32_t last_hit_ = 0;  // body pair that collided last: tested first (move-to-front of one)
 };
 
 class CollisionWorld {
@@ -174,8 +189,12 @@ class CollisionWorld {
 
   [[nodiscard]] const std::vector<CollisionBody>& bodies() const { return bodies_; }
   [[nodiscard]] const std::vector<CollisionShape>& shapes() const { return shapes_; }
-  /// Candidate pairs in test order.
+  /// Candidate shape pairs, grouped by body pair, in test order.
   [[nodiscard]] const std::vector<CandidatePair>& candidatePairs() const { return pairs_; }
+  /// Candidate body pairs in test order (each a range of candidatePairs()).
+  [[nodiscard]] const std::vector<CandidateBodyPair>& candidateBodyPairs() const { return body_pairs_; }
+  /// Tests one candidate body pair (pre-test, then its shape pairs) on the poses in ctx.
+  [[nodiscard]] bool bodyPairCollides(const CandidateBodyPair& pair, const CollisionContext& ctx) const;
   /// True when the body pair (i, j) is never tested (allowed collision, both static, or i == j).
   [[nodiscard]] bool isAllowed(int body_i, int body_j) const {
     return allowed_[static_cast<std::size_t>(body_i) * bodies_.size() + static_cast<std::size_t>(body_j)] != 0;
@@ -194,11 +213,13 @@ class CollisionWorld {
   BodyPairReport describe(const CandidatePair& p) const;
   double pairDistance(const CandidatePair& pair, const CollisionContext& ctx) const;
   void orderPairs(const CollisionWorldOptions& options);
+  void rebuildPairs(const std::vector<std::vector<std::uint32_t>>& shape_order);
 
   std::shared_ptr<const BimanualSetup> setup_;
   std::vector<CollisionBody> bodies_;
   std::vector<CollisionShape> shapes_;
   std::vector<CandidatePair> pairs_;
+  std::vector<CandidateBodyPair> body_pairs_;
   std::vector<std::uint8_t> allowed_;  // bodies x bodies
   std::vector<Eigen::Vector3d> hull_vertices_;
   std::vector<std::array<int, 3>> hull_triangles_;
