@@ -60,6 +60,11 @@ BimanualSystem::BimanualSystem(std::shared_ptr<const BimanualSetup> setup, std::
                                   " arm's ee link must be the tip of its model chain");
     ik_[index(a)] = makeIkSolver(arm.model);
   }
+  if (std::string(followerIk().method()) == "dls") {
+    DlsSettings quick;
+    quick.max_iterations = 12;
+    sampling_ik_ = std::make_shared<const DlsIkSolver>(setup_->arm(follower()).model, quick);
+  }
   n_leader_ = leaderModel().dof();
   n_follower_ = followerModel().dof();
   const int n = dof();
@@ -97,6 +102,21 @@ Eigen::Isometry3d BimanualSystem::followerTipTarget(const Eigen::Ref<const Vecto
 IkStatus BimanualSystem::lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                               SystemWorkspace& ws, VectorX& q_F) const {
   return followerIk().solve(followerTipTarget(q_L), seed_F, ws.ik, q_F);
+}
+
+IkStatus BimanualSystem::liftRandom(const Eigen::Ref<const VectorX>& q_L, std::mt19937_64& rng, SystemWorkspace& ws,
+                                    VectorX& q_F) const {
+  const Eigen::Isometry3d target = followerTipTarget(q_L);
+  const RobotModel& F = followerModel();
+  if (!sampling_ik_) {
+    const IkStatus st = followerIk().solveAll(target, ws.ik, ws.solutions);
+    if (st != IkStatus::kSolved || ws.solutions.size == 0) return st == IkStatus::kSolved ? IkStatus::kUnreachable : st;
+    q_F = ws.solutions.q[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(ws.solutions.size))];
+    return IkStatus::kSolved;
+  }
+  VectorX seed(F.dof());
+  for (int i = 0; i < F.dof(); ++i) seed[i] = std::uniform_real_distribution<double>(F.samplingLower()[i], F.samplingUpper()[i])(rng);
+  return sampling_ik_->solve(target, seed, ws.ik, q_F);
 }
 
 double BimanualSystem::followerSigmaMin(const Eigen::Ref<const VectorX>& q_F, SystemWorkspace& ws) const {

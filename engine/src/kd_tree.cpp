@@ -84,34 +84,39 @@ double radiusBound(double r) {
 constexpr int kBlock = KdTree::kLeafCapacity;
 bool blockDistances(const double* coords, const double* qn, const double* w2, const double* period, int dim,
                     double worst, double* d2) {
-  std::array<double, kBlock> acc{};
+  using Lanes = Eigen::Array<double, kBlock, 1>;  // fixed size: Eigen emits unrolled packet code
+  Lanes acc = Lanes::Zero();
   auto accumulate = [&](int from, int to) {
     for (int j = from; j < to; ++j) {
-      const double* c = coords + static_cast<std::size_t>(j) * kBlock;
-      const double q = qn[j];
-      const double w = w2[j];
+      const Eigen::Map<const Lanes> c(coords + static_cast<std::size_t>(j) * kBlock);
       if (period[j] < kInf) {
-        for (int s = 0; s < kBlock; ++s) {
-          double d = std::abs(c[s] - q);
-          d = std::min(d, kTwoPi - d);
-          acc[static_cast<std::size_t>(s)] += w * d * d;
-        }
+        const Lanes d = (c - qn[j]).abs();
+        acc += w2[j] * d.min(kTwoPi - d).square();
       } else {
-        for (int s = 0; s < kBlock; ++s) {
-          const double d = c[s] - q;
-          acc[static_cast<std::size_t>(s)] += w * d * d;
-        }
+        acc += w2[j] * (c - qn[j]).square();
       }
     }
   };
   const int half = dim / 2;
   accumulate(0, half);
-  double lowest = acc[0];
-  for (int s = 1; s < kBlock; ++s) lowest = std::min(lowest, acc[static_cast<std::size_t>(s)]);
-  if (!(lowest < worst)) return false;
+  if (!(acc.minCoeff() < worst)) return false;
   accumulate(half, dim);
-  for (int s = 0; s < kBlock; ++s) d2[s] = acc[static_cast<std::size_t>(s)];
+  Eigen::Map<Lanes> out(d2);
+  out = acc;
   return true;
+}
+
+// Boxes are stored as floats rounded outwards, so they still contain their points (halves the memory a query
+// walks through; the bound is computed in double from the exactly converted floats).
+float floatBelow(double x) {
+  auto f = static_cast<float>(x);
+  if (static_cast<double>(f) > x) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
+float floatAbove(double x) {
+  auto f = static_cast<float>(x);
+  if (static_cast<double>(f) < x) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
 }
 
 // Weights and periods of a metric, zero / +inf padded to kMaxDof.
@@ -271,9 +276,16 @@ std::uint32_t KdTree::allocBlock() {
   return static_cast<std::uint32_t>(blocks_.size() - 1);
 }
 
+void KdTree::setBox(Node& node, const double* lo, const double* hi) {
+  for (int j = 0; j < kMaxDof; ++j) {
+    node.lo[static_cast<std::size_t>(j)] = floatBelow(lo[j]);
+    node.hi[static_cast<std::size_t>(j)] = floatAbove(hi[j]);
+  }
+}
+
 void KdTree::setLeafBox(Node& node, const LeafBlock& block) const {
-  node.lo.fill(0.0);
-  node.hi.fill(0.0);
+  node.lo.fill(0.0F);
+  node.hi.fill(0.0F);
   for (int j = 0; j < dim_; ++j) {
     const double* c = block.coords.data() + static_cast<std::size_t>(j) * kLeafCapacity;
     double lo = kInf;
@@ -282,8 +294,8 @@ void KdTree::setLeafBox(Node& node, const LeafBlock& block) const {
       lo = std::min(lo, c[s]);
       hi = std::max(hi, c[s]);
     }
-    node.lo[static_cast<std::size_t>(j)] = lo;
-    node.hi[static_cast<std::size_t>(j)] = hi;
+    node.lo[static_cast<std::size_t>(j)] = floatBelow(lo);
+    node.hi[static_cast<std::size_t>(j)] = floatAbove(hi);
   }
 }
 
@@ -300,8 +312,10 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     root_ = allocNode();
     Node& root = nodes_[root_];
     root.block = allocBlock();
-    root.lo = xn;
-    root.hi = xn;
+    for (int j = 0; j < dim_; ++j) {
+      root.lo[static_cast<std::size_t>(j)] = floatBelow(xn[static_cast<std::size_t>(j)]);
+      root.hi[static_cast<std::size_t>(j)] = floatAbove(xn[static_cast<std::size_t>(j)]);
+    }
   }
 
   std::array<std::uint32_t, kMaxDepth> path;
@@ -311,8 +325,8 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     Node& n = nodes_[id];
     for (int j = 0; j < dim_; ++j) {
       const auto u = static_cast<std::size_t>(j);
-      n.lo[u] = std::min(n.lo[u], xn[u]);
-      n.hi[u] = std::max(n.hi[u], xn[u]);
+      n.lo[u] = std::min(n.lo[u], floatBelow(xn[u]));
+      n.hi[u] = std::max(n.hi[u], floatAbove(xn[u]));
     }
     ++n.count;
     if (n.left == kNone) break;
@@ -375,7 +389,7 @@ void KdTree::splitLeaf(std::uint32_t node, std::uint32_t index, const double* xn
   double spread = -1.0;
   for (int j = 0; j < dim_; ++j) {
     const auto u = static_cast<std::size_t>(j);
-    const double s = metric_.weight(j) * (nodes_[node].hi[u] - nodes_[node].lo[u]);
+    const double s = metric_.weight(j) * static_cast<double>(nodes_[node].hi[u] - nodes_[node].lo[u]);
     if (s > spread) {
       spread = s;
       dim = j;
@@ -474,8 +488,7 @@ void KdTree::build(std::uint32_t node, std::size_t begin, std::size_t end) {
       b.index[s] = scratch_[i];
     }
     Node& n = nodes_[node];
-    n.lo = lo;
-    n.hi = hi;
+    setBox(n, lo.data(), hi.data());
     n.left = n.right = kNone;
     n.block = block;
     n.count = static_cast<std::uint32_t>(m);
@@ -506,8 +519,7 @@ void KdTree::build(std::uint32_t node, std::size_t begin, std::size_t end) {
   const std::uint32_t right = allocNode();
   {
     Node& n = nodes_[node];
-    n.lo = lo;
-    n.hi = hi;
+    setBox(n, lo.data(), hi.data());
     n.left = left;
     n.right = right;
     n.block = kNone;
@@ -539,20 +551,18 @@ int KdTree::depth() const {
 }
 
 double KdTree::boxBound(const Node& node, const double* qn) const {
-  // Fixed trip count over kMaxDof (padding contributes 0) so the loop vectorises.
-  double sum = 0.0;
-  for (int j = 0; j < kMaxDof; ++j) {
-    const auto u = static_cast<std::size_t>(j);
-    const double lo = node.lo[u];
-    const double hi = node.hi[u];
-    const double q = qn[j];
-    double gap = std::max(std::max(lo - q, q - hi), 0.0);
-    // Wrapped dimension: going the other way round the circle costs period - width - gap (>= 0 since the box
-    // and q lie in [-π, π]); on plain dimensions period is +inf and this is a no-op.
-    gap = std::min(gap, period_[u] - (hi - lo) - gap);
-    sum += w2_[u] * gap * gap;
-  }
-  return sum;
+  // Fixed size kMaxDof (padding contributes 0) so Eigen emits unrolled packet code.
+  using Dims = Eigen::Array<double, kMaxDof, 1>;
+  using FloatDims = Eigen::Array<float, kMaxDof, 1>;
+  const Dims lo = Eigen::Map<const FloatDims>(node.lo.data()).cast<double>();
+  const Dims hi = Eigen::Map<const FloatDims>(node.hi.data()).cast<double>();
+  const Eigen::Map<const Dims> q(qn);
+  const Dims gap = (lo - q).max(q - hi).max(0.0);
+  // Wrapped dimension: going the other way round the circle costs period - width - gap (>= 0 up to the float
+  // rounding of the box, hence the clamp, since the box and q lie in [-π, π]); on plain dimensions period is
+  // +inf and the min is a no-op.
+  const Dims circular = gap.min(Eigen::Map<const Dims>(period_.data()) - (hi - lo) - gap).max(0.0);
+  return (Eigen::Map<const Dims>(w2_.data()) * circular.square()).sum();
 }
 
 bool KdTree::leafDistances(const LeafBlock& block, const double* qn, double worst, double* d2) const {

@@ -185,9 +185,8 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
   const BimanualSystem& sys = *sys_;
   const int nL = sys.leaderDof(), nF = sys.followerDof();
   const RobotModel& L = sys.leaderModel();
-  const RobotModel& F = sys.followerModel();
   ++r.stats.samples;
-  VectorX qL(nL), seed(nF), qF(nF);
+  VectorX qL(nL), qF(nF);
   if (settings_.sampler == SamplerMode::kJoint) {
     for (int i = 0; i < nL; ++i) qL[i] = std::uniform_real_distribution<double>(L.samplingLower()[i], L.samplingUpper()[i])(rng_);
     if (!sys.inReachabilityBox(qL)) {
@@ -214,7 +213,6 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
                               std::normal_distribution<double>()(rng_), std::normal_distribution<double>()(rng_));
       X.linear() = quat.normalized().toRotationMatrix();
     }
-    for (int i = 0; i < nL; ++i) seed[i] = 0;  // (resized below)
     VectorX seedL(nL);
     for (int i = 0; i < nL; ++i) seedL[i] = std::uniform_real_distribution<double>(L.samplingLower()[i], L.samplingUpper()[i])(rng_);
     ++r.stats.interpolation.ik_calls;
@@ -224,9 +222,8 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
       return false;
     }
   }
-  for (int i = 0; i < nF; ++i) seed[i] = std::uniform_real_distribution<double>(F.samplingLower()[i], F.samplingUpper()[i])(rng_);
   ++r.stats.interpolation.ik_calls;
-  if (sys.lift(qL, seed, ws_, qF) != IkStatus::kSolved) {
+  if (sys.liftRandom(qL, rng_, ws_, qF) != IkStatus::kSolved) {
     ++r.stats.interpolation.ik_failures;
     ++r.stats.sample_failures;
     return false;

@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "duet/engine/planner.hpp"
+#include "duet/engine/pipeline.hpp"
 #include "duet/engine/problem.hpp"
 #include "test_paths.hpp"
 
@@ -64,6 +64,44 @@ TEST_CASE("planning succeeds on each iiwa shelves query for 10 of 10 seeds, with
       requireValidPath(*p.system, r, s.interpolation);
       WARN(from << "->" << to << " seed " << seed << " " << r.stats.time_total * 1e3 << " ms, " << r.path.size()
                 << " states, length " << pathLength(*p.system, r.path));
+    }
+  }
+}
+
+TEST_CASE("planner statistics on one iiwa query", "[.profile]") {
+  const Problem p = iiwaProblem();
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    PlannerSettings s;
+    s.seed = seed;
+    RrtConnectPlanner planner(p.system, s);
+    const PlanResult r = planner.plan(keyConfiguration(p, "top"), keyConfiguration(p, "middle"));
+    const auto& st = r.stats;
+    const auto& c = st.interpolation;
+    WARN(to_string(r.status) << " total " << st.time_total * 1e3 << " ms: sampling " << st.time_sampling * 1e3 << " nn "
+                             << st.time_nn * 1e3 << " extend " << st.time_extend * 1e3 << " connect " << st.time_connect * 1e3
+                             << " endpoints " << st.time_endpoints * 1e3 << " | iters " << st.iterations << " samples "
+                             << st.samples << " fail " << st.sample_failures << " box " << st.box_rejections << " nodes "
+                             << st.start_tree << "+" << st.goal_tree << " | steps " << c.steps << " ik " << c.ik_calls
+                             << " ikfail " << c.ik_failures << " lim " << c.limit_failures << " sing " << c.singular_failures
+                             << " col " << c.collision_checks << " hit " << c.collisions << " jumps " << c.jumps);
+  }
+}
+
+TEST_CASE("pipeline on the iiwa shelves", "[.profile]") {
+  const Problem p = iiwaProblem();
+  const std::pair<const char*, const char*> queries[] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
+  for (const auto& [from, to] : queries) {
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      PipelineSettings s;
+      s.planner.seed = seed;
+      Pipeline pipe(p, s);
+      const PipelineResult r = pipe.run(keyConfiguration(p, from), keyConfiguration(p, to));
+      WARN(from << "->" << to << " " << to_string(r.status) << " " << r.message << " plan " << r.times.plan * 1e3
+                << " ms simplify " << r.times.simplify * 1e3 << " retime " << r.times.retime * 1e3 << " sample "
+                << r.times.sample * 1e3 << " verify " << r.times.verify * 1e3 << " | len " << r.raw_length << " -> "
+                << r.length << " shortcuts " << r.shortcuts << " duration " << r.duration << " s, residual "
+                << r.max_residual_position << "/" << r.max_residual_rotation << " vel " << r.max_velocity_ratio
+                << " acc " << r.max_acceleration_ratio);
     }
   }
 }

@@ -10,6 +10,7 @@
 /// Thread-safety: immutable after construction, shareable as const; every method takes the caller's
 /// per-thread SystemWorkspace.
 #include <memory>
+#include <random>
 #include <string>
 
 #include "duet/collision/collision_world.hpp"
@@ -57,6 +58,7 @@ struct SystemWorkspace {
   CollisionContext collision;
   Matrix6X J;
   VectorX q_left, q_right;
+  IkSolutions solutions;
 };
 
 class BimanualSystem {
@@ -103,6 +105,12 @@ class BimanualSystem {
   [[nodiscard]] IkStatus lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                               SystemWorkspace& ws, VectorX& q_F) const;
 
+  /// The chart for a sample: the follower for q_L on a random branch / redundancy (analytic followers: a
+  /// random one of all IK solutions; numeric followers: a short-budget solve from a random seed, so that the
+  /// many unreachable samples fail fast).
+  [[nodiscard]] IkStatus liftRandom(const Eigen::Ref<const VectorX>& q_L, std::mt19937_64& rng, SystemWorkspace& ws,
+                                    VectorX& q_F) const;
+
   /// Validity of a state built by the chart (limits, singularity margin, collision). Does not recheck the
   /// residual (it holds by construction); use checkExternal for states from outside.
   [[nodiscard]] StateStatus check(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const;
@@ -128,6 +136,7 @@ class BimanualSystem {
   std::shared_ptr<const BimanualSetup> setup_;
   std::shared_ptr<const CollisionWorld> world_;
   std::shared_ptr<const IkSolver> ik_[2];
+  std::shared_ptr<const IkSolver> sampling_ik_;  // short-budget DLS for numeric followers, else null
   Eigen::Isometry3d X_LR_, T_LF_;
   Arm leader_;
   SystemSettings settings_;

@@ -1,0 +1,114 @@
+#pragma once
+/// From a planning query to an executable, verified trajectory (paper III-H): RRT-Connect on the manifold,
+/// shortcutting with constraint-aware connections, discontinuity detection and correction (role swap, then
+/// continuation), TOPP-RA retiming, sampling at the control rate with the follower re-solved from the leader's
+/// sample at every sample, and the final acceptance check (residual, limits, collisions). Only a trajectory
+/// that passes every check is returned as kVerified.
+///
+/// Thread-safety: one Pipeline per thread; the Problem (setup, world, system) is shared as const.
+#include <string>
+#include <vector>
+
+#include "duet/engine/planner.hpp"
+#include "duet/engine/problem.hpp"
+#include "duet/trajectory/toppra.hpp"
+#include "duet/trajectory/trajectory.hpp"
+
+namespace duet {
+
+struct PipelineSettings {
+  PlannerSettings planner;
+  bool simplify = true;              ///< shortcutting on/off (the paper's ablation)
+  int shortcut_attempts = 60;        ///< random shortcut attempts
+  double shortcut_time_limit = 0.05; ///< s, wall-time budget of shortcutting
+  double control_rate = kDefaultControlRate;  ///< Hz
+  ToppraSettings toppra;
+  /// Relative tolerance of the sampled velocity/acceleration check (|qd| <= (1 + tol) v_max).
+  double limit_tolerance = 1e-3;
+  /// Residual accepted at every sample (m and rad).
+  double residual_tolerance = 1e-10;
+  /// Collision resolution of the final check: a sample is checked whenever some joint moved more than this
+  /// (rad) since the last checked sample; the last sample is always checked.
+  double collision_resolution = 0.01;
+  /// When the sampled trajectory collides (the spline cuts a corner), the path is re-interpolated with half
+  /// the step and retimed, up to this many times.
+  int densify_retries = 3;
+  /// Replans (with derived seeds, within the planner's time limit) after a trajectory failed the final check.
+  int replans = 2;
+};
+
+enum class PipelineStatus {
+  kVerified,          ///< every sample passed every check
+  kPlanningFailed,    ///< see plan.status
+  kDiscontinuity,     ///< a C-space jump that correction could not remove (see message)
+  kRetimingFailed,    ///< TOPP-RA failed (see message)
+  kResidualViolated,  ///< a sample's residual above tolerance (follower re-solve failed)
+  kLimitViolated,     ///< a position, velocity or acceleration limit exceeded at a sample
+  kCollision,         ///< a sample in collision
+};
+const char* to_string(PipelineStatus s);
+
+/// A trajectory sampled at the control rate: columns are samples; rows the full state [leader; follower].
+struct SampledTrajectory {
+  std::vector<double> time;
+  Eigen::MatrixXd q, qd, qdd;
+  [[nodiscard]] int size() const { return static_cast<int>(time.size()); }
+};
+
+struct PipelineTimes {
+  double plan = 0, simplify = 0, correct = 0, retime = 0, sample = 0, verify = 0, total = 0;  ///< s
+};
+
+struct PipelineResult {
+  PipelineStatus status = PipelineStatus::kPlanningFailed;
+  std::string message;
+  PlanResult plan;                  ///< raw planner output (path, statistics)
+  std::vector<VectorX> path;        ///< the processed path (full states) that was retimed
+  SampledTrajectory trajectory;     ///< samples (positions with the follower re-solved)
+  double duration = 0.0;            ///< s
+  double raw_length = 0.0, length = 0.0;  ///< C-space lengths of the raw and processed paths
+  double max_residual_position = 0.0, max_residual_rotation = 0.0;  ///< over all samples (m, rad)
+  double max_velocity_ratio = 0.0, max_acceleration_ratio = 0.0;    ///< over all samples
+  int discontinuities_found = 0, discontinuities_fixed = 0;
+  int shortcuts = 0;
+  int replans = 0;                  ///< replans after failed final checks
+  int densify_retries = 0;          ///< re-interpolations done after a collision of the sampled trajectory
+  PipelineTimes times;
+};
+
+/// Discontinuity detection: indices k such that the step path[k-1] -> path[k] breaks the continuity bound.
+std::vector<int> findDiscontinuities(const BimanualSystem& sys, const std::vector<VectorX>& path,
+                                     const InterpolationSettings& s);
+
+/// Makes continuous joints continuous along the path (removes 2 pi wraps between consecutive states).
+void unwrapPath(const BimanualSystem& sys, std::vector<VectorX>& path);
+
+class Pipeline {
+ public:
+  Pipeline(const Problem& problem, PipelineSettings settings = {});
+  [[nodiscard]] const PipelineSettings& settings() const { return settings_; }
+  PipelineSettings& settings() { return settings_; }
+
+  [[nodiscard]] PipelineResult run(const Endpoint& start, const Endpoint& goal);
+  /// One planning attempt and its post-processing.
+  [[nodiscard]] PipelineResult runOnce(const Endpoint& start, const Endpoint& goal, std::uint64_t seed, double time_limit);
+  /// The post-processing and retiming stages alone, on a given path of valid states.
+  [[nodiscard]] PipelineResult process(std::vector<VectorX> path);
+
+  /// Shortcutting (in place); returns the number of accepted shortcuts.
+  int simplify(std::vector<VectorX>& path);
+  /// Detects and corrects discontinuities (in place); false with a message when one cannot be fixed.
+  bool correct(std::vector<VectorX>& path, PipelineResult& r);
+  /// Retimes, samples and verifies `path` into r.
+  void retimeAndVerify(const std::vector<VectorX>& path, PipelineResult& r);
+
+ private:
+  Problem problem_;
+  std::shared_ptr<const BimanualSystem> swapped_;  // the same problem with the other arm leading (lazy)
+  PipelineSettings settings_;
+  SystemWorkspace ws_;
+  std::mt19937_64 rng_;
+  ToppraWorkspace toppra_ws_;
+};
+
+}  // namespace duet

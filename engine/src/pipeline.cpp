@@ -1,0 +1,399 @@
+#include "duet/engine/pipeline.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace duet {
+
+const char* to_string(PipelineStatus s) {
+  switch (s) {
+    case PipelineStatus::kVerified: return "verified";
+    case PipelineStatus::kPlanningFailed: return "planning failed";
+    case PipelineStatus::kDiscontinuity: return "uncorrectable discontinuity";
+    case PipelineStatus::kRetimingFailed: return "retiming failed";
+    case PipelineStatus::kResidualViolated: return "residual violated";
+    case PipelineStatus::kLimitViolated: return "limit violated";
+    case PipelineStatus::kCollision: return "collision";
+  }
+  return "?";
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+double segmentLength(const BimanualSystem& sys, const std::vector<VectorX>& p, std::size_t a, std::size_t b) {
+  double len = 0.0;
+  for (std::size_t k = a + 1; k <= b; ++k) {
+    double s = 0.0;
+    for (int i = 0; i < p[k].size(); ++i) {
+      const double x = p[k][i] - p[k - 1][i];
+      const double d = sys.wraps(i) ? wrapAngle(x) : x;
+      s += d * d;
+    }
+    len += std::sqrt(s);
+  }
+  return len;
+}
+
+// A state of `from` (leader-first) expressed for `to` (the other leader): swap the two parts.
+VectorX swapRoles(const BimanualSystem& from, const VectorX& q) {
+  VectorX out(q.size());
+  out << q.tail(from.followerDof()), q.head(from.leaderDof());
+  return out;
+}
+}  // namespace
+
+std::vector<int> findDiscontinuities(const BimanualSystem& sys, const std::vector<VectorX>& path,
+                                     const InterpolationSettings& s) {
+  std::vector<int> out;
+  for (std::size_t k = 1; k < path.size(); ++k)
+    if (!detail::continuous(sys, path[k - 1], path[k], s, 1e300)) out.push_back(static_cast<int>(k));
+  return out;
+}
+
+void unwrapPath(const BimanualSystem& sys, std::vector<VectorX>& path) {
+  for (std::size_t k = 1; k < path.size(); ++k)
+    for (int i = 0; i < sys.dof(); ++i)
+      if (sys.wraps(i)) path[k][i] = path[k - 1][i] + wrapAngle(path[k][i] - path[k - 1][i]);
+}
+
+Pipeline::Pipeline(const Problem& problem, PipelineSettings settings)
+    : problem_(problem), settings_(settings), ws_(problem.system->world(), settings.planner.seed), rng_(settings.planner.seed) {}
+
+PipelineResult Pipeline::run(const Endpoint& start, const Endpoint& goal) {
+  // A trajectory that fails the final check (a collision between the planner's check resolution and the
+  // 1 kHz samples, or an uncorrectable jump) is replanned with a derived seed, within the time limit.
+  const auto t0 = Clock::now();
+  PipelineResult r = runOnce(start, goal, settings_.planner.seed, settings_.planner.time_limit);
+  for (int k = 1; k <= settings_.replans; ++k) {
+    if (r.status != PipelineStatus::kCollision && r.status != PipelineStatus::kDiscontinuity &&
+        r.status != PipelineStatus::kResidualViolated)
+      break;
+    const double left = settings_.planner.time_limit - since(t0);
+    if (left <= 0.0) break;
+    const PipelineTimes before = r.times;
+    r = runOnce(start, goal, settings_.planner.seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(k), left);
+    r.replans = k;
+    r.times.plan += before.total;  // the failed attempts count as planning time
+  }
+  r.times.total = since(t0);
+  return r;
+}
+
+PipelineResult Pipeline::runOnce(const Endpoint& start, const Endpoint& goal, std::uint64_t seed, double time_limit) {
+  const auto t0 = Clock::now();
+  PlannerSettings ps = settings_.planner;
+  ps.seed = seed;
+  ps.time_limit = time_limit;
+  RrtConnectPlanner planner(problem_.system, ps);
+  PlanResult plan = planner.plan(start, goal);
+  const double t_plan = since(t0);
+  if (plan.status != PlanStatus::kSolved) {
+    PipelineResult r;
+    r.status = PipelineStatus::kPlanningFailed;
+    r.message = std::string(to_string(plan.status)) + (plan.message.empty() ? "" : ": " + plan.message);
+    r.plan = std::move(plan);
+    r.times.plan = t_plan;
+    r.times.total = since(t0);
+    return r;
+  }
+  std::vector<VectorX> path = plan.path;
+  PipelineResult r = process(std::move(path));
+  r.plan = std::move(plan);
+  r.raw_length = pathLength(*problem_.system, r.plan.path);
+  r.times.plan = t_plan;
+  r.times.total = since(t0);
+  return r;
+}
+
+PipelineResult Pipeline::process(std::vector<VectorX> path) {
+  PipelineResult r;
+  const auto t0 = Clock::now();
+  rng_.seed(settings_.planner.seed);
+  const BimanualSystem& sys = *problem_.system;
+  unwrapPath(sys, path);
+  r.raw_length = pathLength(sys, path);
+  auto t = Clock::now();
+  if (settings_.simplify) r.shortcuts = simplify(path);
+  r.times.simplify = since(t);
+  t = Clock::now();
+  const bool ok = correct(path, r);
+  r.times.correct = since(t);
+  r.length = pathLength(sys, path);
+  r.path = path;
+  if (!ok) {
+    r.status = PipelineStatus::kDiscontinuity;
+    r.times.total = since(t0);
+    return r;
+  }
+  retimeAndVerify(path, r);
+  // The spline rounds the corners of the path and can pass closer to obstacles than the states it
+  // interpolates. When the sampled trajectory collides, halve the spacing of the states (constraint-aware
+  // re-interpolation of every pair) and retime again: the spline's deviation shrinks with the spacing.
+  InterpolationSettings is = settings_.planner.interpolation;
+  is.mode = PredictorMode::kJoint;
+  for (int retry = 0; retry < settings_.densify_retries && r.status == PipelineStatus::kCollision; ++retry) {
+    is.joint_step *= 0.5;
+    InterpolationCounters counters;
+    std::vector<VectorX> dense{path.front()};
+    for (std::size_t k = 1; k < path.size(); ++k) {
+      std::vector<VectorX> seg;
+      const EdgeOutcome e = interpolate(sys, path[k - 1], path[k], 1.0, is, ws_, counters,
+                                        [&](const VectorX& q) { seg.push_back(q); });
+      if (e.reached) {
+        seg.back() = path[k];
+        dense.insert(dense.end(), seg.begin(), seg.end());
+      } else {
+        dense.push_back(path[k]);
+      }
+    }
+    path = std::move(dense);
+    r.trajectory = SampledTrajectory{};
+    r.max_residual_position = r.max_residual_rotation = 0.0;
+    retimeAndVerify(path, r);
+    ++r.densify_retries;
+    r.path = path;
+  }
+  r.times.total = since(t0);
+  return r;
+}
+
+int Pipeline::simplify(std::vector<VectorX>& path) {
+  const BimanualSystem& sys = *problem_.system;
+  InterpolationSettings is = settings_.planner.interpolation;
+  is.mode = settings_.planner.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
+  InterpolationCounters counters;
+  const auto t0 = Clock::now();
+  int accepted = 0;
+  std::vector<VectorX> segment;
+  for (int attempt = 0; attempt < settings_.shortcut_attempts && since(t0) < settings_.shortcut_time_limit; ++attempt) {
+    if (path.size() < 3) break;
+    const std::size_t n = path.size();
+    std::size_t i = static_cast<std::size_t>(rng_() % n);
+    std::size_t j = static_cast<std::size_t>(rng_() % n);
+    if (i > j) std::swap(i, j);
+    if (j - i < 2) continue;
+    segment.clear();
+    const EdgeOutcome e = interpolate(sys, path[i], path[j], 1.0, is, ws_, counters,
+                                      [&](const VectorX& q) { segment.push_back(q); });
+    if (!e.reached) continue;
+    double new_len = 0.0;
+    {
+      std::vector<VectorX> tmp;
+      tmp.reserve(segment.size() + 1);
+      tmp.push_back(path[i]);
+      tmp.insert(tmp.end(), segment.begin(), segment.end());
+      new_len = segmentLength(sys, tmp, 0, tmp.size() - 1);
+    }
+    if (new_len >= segmentLength(sys, path, i, j) - 1e-9) continue;
+    segment.back() = path[j];  // keep the waypoint exactly (equal within the reach tolerance)
+    path.erase(path.begin() + static_cast<std::ptrdiff_t>(i + 1), path.begin() + static_cast<std::ptrdiff_t>(j + 1));
+    path.insert(path.begin() + static_cast<std::ptrdiff_t>(i + 1), segment.begin(), segment.end());
+    ++accepted;
+  }
+  unwrapPath(sys, path);
+  return accepted;
+}
+
+bool Pipeline::correct(std::vector<VectorX>& path, PipelineResult& r) {
+  const BimanualSystem& sys = *problem_.system;
+  InterpolationSettings is = settings_.planner.interpolation;
+  is.mode = PredictorMode::kJoint;
+  InterpolationCounters counters;
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    if (detail::continuous(sys, path[k - 1], path[k], is, 1e300)) continue;
+    ++r.discontinuities_found;
+    const VectorX& prev = path[k - 1];
+    // 1) Re-solve the state: either arm fixed, the other by IK from the previous state; keep the candidate
+    //    nearest the previous state that is valid and continuous.
+    if (!swapped_) {
+      SystemSettings ss = sys.settings();
+      ss.reachability_samples = 0;
+      swapped_ = std::make_shared<const BimanualSystem>(problem_.setup, problem_.world, sys.X_LR(), sys.follower(), ss);
+    }
+    bool fixed = false;
+    double best = 1e300;
+    VectorX best_q;
+    VectorX cand(sys.dof()), q_part;
+    // (a) the original leader fixed, follower from the previous follower
+    q_part.resize(nF);
+    if (sys.lift(path[k].head(nL), prev.tail(nF), ws_, q_part) == IkStatus::kSolved) {
+      cand << path[k].head(nL), q_part;
+      if (detail::continuous(sys, prev, cand, is, 1e300) && sys.check(cand, ws_) == StateStatus::kValid) {
+        best = (cand - prev).cwiseAbs().maxCoeff();
+        best_q = cand;
+      }
+    }
+    // (b) roles swapped: the follower arm fixed, the leader arm re-solved from the previous leader
+    const VectorX sw = swapRoles(sys, path[k]);
+    const VectorX sw_prev = swapRoles(sys, prev);
+    q_part.resize(nL);
+    if (swapped_->lift(sw.head(nF), sw_prev.tail(nL), ws_, q_part) == IkStatus::kSolved) {
+      cand << q_part, path[k].tail(nF);
+      if (detail::continuous(sys, prev, cand, is, 1e300) && sys.check(cand, ws_) == StateStatus::kValid) {
+        const double d = (cand - prev).cwiseAbs().maxCoeff();
+        if (d < best) {
+          best = d;
+          best_q = cand;
+        }
+      }
+    }
+    if (best < 1e300) {
+      path[k] = best_q;
+      fixed = true;
+    }
+    // 2) Continuation states between the pair (original roles, then swapped).
+    if (!fixed) {
+      std::vector<VectorX> seg;
+      EdgeOutcome e = interpolate(sys, prev, path[k], 1.0, is, ws_, counters, [&](const VectorX& q) { seg.push_back(q); });
+      if (!e.reached) {
+        seg.clear();
+        e = interpolate(*swapped_, sw_prev, sw, 1.0, is, ws_, counters,
+                        [&](const VectorX& q) { seg.push_back(swapRoles(*swapped_, q)); });
+      }
+      if (e.reached && !seg.empty()) {
+        seg.pop_back();  // equals path[k]
+        path.insert(path.begin() + static_cast<std::ptrdiff_t>(k), seg.begin(), seg.end());
+        k += seg.size();
+        fixed = true;
+      }
+    }
+    if (!fixed) {
+      r.message = "discontinuity between path states " + std::to_string(k - 1) + " and " + std::to_string(k) +
+                  " (leader step " + std::to_string((path[k].head(nL) - prev.head(nL)).cwiseAbs().maxCoeff()) +
+                  " rad, follower step " + std::to_string((path[k].tail(nF) - prev.tail(nF)).cwiseAbs().maxCoeff()) +
+                  " rad) could not be corrected";
+      return false;
+    }
+    ++r.discontinuities_fixed;
+  }
+  return true;
+}
+
+void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult& r) {
+  r.message.clear();
+  const BimanualSystem& sys = *problem_.system;
+  const int n = sys.dof(), nL = sys.leaderDof(), nF = sys.followerDof();
+  auto t = Clock::now();
+  Eigen::MatrixXd W(n, static_cast<Eigen::Index>(path.size()));
+  for (std::size_t k = 0; k < path.size(); ++k) W.col(static_cast<Eigen::Index>(k)) = path[k];
+  PathSpline spline;
+  Trajectory traj;
+  if (path.size() >= 2) {
+    const PathStatus ps = spline.build(W);
+    if (ps != PathStatus::kOk && ps != PathStatus::kZeroLength) {
+      r.status = PipelineStatus::kRetimingFailed;
+      r.message = std::string("path spline: ") + to_string(ps);
+      return;
+    }
+    const Toppra toppra(RetimingLimits{sys.velocityLimits(), sys.accelerationLimits()}, settings_.toppra);
+    const ToppraResult res = toppra.retime(spline, toppra_ws_);
+    if (res.status != ToppraStatus::kOk && res.status != ToppraStatus::kZeroLengthPath) {
+      r.status = PipelineStatus::kRetimingFailed;
+      r.message = std::string("TOPP-RA: ") + to_string(res.status) + " at stage " + std::to_string(res.stage) +
+                  (res.status == ToppraStatus::kInvalidInput ? std::string(" (") + to_string(res.reason) + ")" : "");
+      return;
+    }
+    const TrajectoryStatus ts = traj.assign(spline, res);
+    if (ts != TrajectoryStatus::kOk) {
+      r.status = PipelineStatus::kRetimingFailed;
+      r.message = std::string("trajectory: ") + to_string(ts);
+      return;
+    }
+  }
+  r.times.retime = since(t);
+  t = Clock::now();
+  SampledTrajectory& out = r.trajectory;
+  if (path.size() < 2) {
+    out.time = {0.0};
+    out.q = W;
+    out.qd = Eigen::MatrixXd::Zero(n, 1);
+    out.qdd = Eigen::MatrixXd::Zero(n, 1);
+  } else {
+    const int count = traj.sampleCount(settings_.control_rate);
+    out.time.assign(static_cast<std::size_t>(count), 0.0);
+    out.q.resize(n, count);
+    out.qd.resize(n, count);
+    out.qdd.resize(n, count);
+    const TrajectoryStatus ts = traj.sampleAtRate(out.time, out.q, out.qd, out.qdd, settings_.control_rate);
+    if (ts != TrajectoryStatus::kOk) {
+      r.status = PipelineStatus::kRetimingFailed;
+      r.message = std::string("sampling: ") + to_string(ts);
+      return;
+    }
+  }
+  r.duration = out.time.back();
+  // The follower is re-solved from each leader sample (warm IK from the previous sample), so every sample
+  // satisfies the constraint at IK tolerance; the spline's follower value is only the predictor.
+  // The seed is the spline's follower value at the sample (within ~1e-5 rad of the solution on dense paths).
+  VectorX q_F(nF);
+  for (int k = 0; k < out.size(); ++k) {
+    const VectorX q_L = out.q.col(k).head(nL);
+    if (sys.lift(q_L, out.q.col(k).tail(nF), ws_, q_F) != IkStatus::kSolved) {
+      r.status = PipelineStatus::kResidualViolated;
+      r.message = "follower re-solve failed at sample " + std::to_string(k) + " (t = " + std::to_string(out.time[static_cast<std::size_t>(k)]) + " s)";
+      r.times.sample = since(t);
+      return;
+    }
+    out.q.col(k).tail(nF) = q_F;
+  }
+  r.times.sample = since(t);
+  t = Clock::now();
+  // Final acceptance.
+  Eigen::VectorXd last_checked = out.q.col(0);
+  for (int k = 0; k < out.size(); ++k) {
+    const VectorX q = out.q.col(k);
+    const ConstraintResidual res = sys.residual(q);
+    r.max_residual_position = std::max(r.max_residual_position, res.position_error);
+    r.max_residual_rotation = std::max(r.max_residual_rotation, res.rotation_error);
+    const double tk = out.time[static_cast<std::size_t>(k)];
+    if (res.position_error > settings_.residual_tolerance || res.rotation_error > settings_.residual_tolerance) {
+      r.status = PipelineStatus::kResidualViolated;
+      r.message = "residual " + std::to_string(res.position_error) + " m / " + std::to_string(res.rotation_error) +
+                  " rad at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
+      r.times.verify = since(t);
+      return;
+    }
+    if (!sys.leaderModel().withinLimits(q.head(nL), 1e-9) || !sys.followerModel().withinLimits(q.tail(nF), 1e-9)) {
+      r.status = PipelineStatus::kLimitViolated;
+      r.message = "position limit exceeded at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
+      r.times.verify = since(t);
+      return;
+    }
+    const bool due = k == 0 || k + 1 == out.size() ||
+                     (out.q.col(k) - last_checked).cwiseAbs().maxCoeff() >= settings_.collision_resolution;
+    if (due) {
+      last_checked = out.q.col(k);
+      sys.toLeftRight(q, ws_.q_left, ws_.q_right);
+      if (!sys.world().isValid(ws_.q_left, ws_.q_right, ws_.collision)) {
+        CollisionReport report;
+        sys.world().check(ws_.q_left, ws_.q_right, ws_.collision, report);
+        r.status = PipelineStatus::kCollision;
+        r.message = "collision at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
+        if (!report.pairs.empty()) r.message += ": " + report.pairs.front().first + " vs " + report.pairs.front().second;
+        r.times.verify = since(t);
+        return;
+      }
+    }
+  }
+  if (out.size() > 1) {
+    const LimitCheckReport lim = checkSampledLimits(out.time, out.qd, out.qdd,
+                                                    RetimingLimits{sys.velocityLimits(), sys.accelerationLimits()},
+                                                    settings_.limit_tolerance);
+    r.max_velocity_ratio = lim.max_velocity_ratio;
+    r.max_acceleration_ratio = lim.max_acceleration_ratio;
+    if (lim.status != LimitCheckStatus::kOk) {
+      r.status = PipelineStatus::kLimitViolated;
+      r.message = std::string(to_string(lim.status)) + " on " + sys.jointName(lim.joint) + " at t = " +
+                  std::to_string(lim.time) + " s (" + std::to_string(lim.value) + " vs limit " + std::to_string(lim.limit) + ")";
+      r.times.verify = since(t);
+      return;
+    }
+  }
+  r.times.verify = since(t);
+  r.status = PipelineStatus::kVerified;
+}
+
+}  // namespace duet
