@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "duet/kinematics/ik_ur5.hpp"
+
 namespace duet {
 
 const char* to_string(IkMethod m) {
@@ -14,6 +16,9 @@ const char* to_string(IkMethod m) {
 
 std::unique_ptr<IkSolver> makeIkSolver(std::shared_ptr<const RobotModel> model, const IkFactorySettings& settings) {
   if (!model) throw std::invalid_argument("makeIkSolver: null model");
+  if (settings.method == IkMethod::kAuto) {
+    if (Ur5IkSolver::matches(*model)) return std::make_unique<Ur5IkSolver>(std::move(model));
+  }
   return std::make_unique<DlsIkSolver>(std::move(model), settings.dls);
 }
 

@@ -62,6 +62,12 @@ class DlsIkSolver final : public IkSolver {
   /// Distinct solutions (distinct_threshold) from up to solve_all_attempts cold solves; branch = -1, psi = NaN.
   [[nodiscard]] IkStatus solveAll(const Eigen::Isometry3d& X_BT_target, IkWorkspace& ws,
                                   IkSolutions& out) const override;
+  /// A few damped Newton steps from q (in/out, assumed valid and near the solution): the polish of the analytic
+  /// solvers where the URDF deviates slightly from their ideal geometry. No input checks, no workspace.
+  [[nodiscard]] IkStatus polish(const Eigen::Isometry3d& X_BT_target, VectorX& q, int max_evaluations) const {
+    int evaluations = 0;
+    return iterate(X_BT_target, q, max_evaluations, false, evaluations);
+  }
   /// Upper bound (m) of the distance from the first joint's origin to the tip origin.
   [[nodiscard]] double reach() const { return reach_; }
 
