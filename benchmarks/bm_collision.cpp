@@ -2,6 +2,7 @@
 // seeded random states, half collision-free and half colliding (when a setup has too few of one kind, the
 // buffer holds what 200k draws gave; the counter `collision_fraction` reports the actual mix).
 //   BM_CollisionCheck/<setup>/<scene>     the module's checker (pre-tests, own narrow phase, early exit)
+//   BM_CollisionCheckFree/<setup>/<scene> the same on the collision-free half only (no early exit: every pair)
 //   BM_CollisionCheckFcl/<setup>/<scene>  the plain-FCL baseline (same candidate pairs and order, FCL AABB
 //                                         pre-test, fcl::collide with libccd, Convexd hulls)
 // UR5 and Gen3 carry their T1 held object (attached to the left tool); the iiwa shelves setup has none.
@@ -69,23 +70,33 @@ std::shared_ptr<CollisionBench> makeBench(const std::string& setup_name, const s
   return b;
 }
 
-void bmCheck(benchmark::State& state, std::shared_ptr<CollisionBench> b) {
+void bmCheck(benchmark::State& state, std::shared_ptr<CollisionBench> b, bool free_only) {
   if (!b) {
     state.SkipWithError("cannot load setup/scene");
     return;
   }
   duet::CollisionContext ctx(*b->world);
+  std::vector<std::pair<duet::VectorX, duet::VectorX>> free_states;
+  if (free_only)
+    for (const auto& s : b->states)
+      if (b->world->isValid(s.first, s.second, ctx)) free_states.push_back(s);
+  const auto& states = free_only ? free_states : b->states;
+  if (states.empty()) {
+    state.SkipWithError("no states");
+    return;
+  }
   std::size_t i = 0;
   int collisions = 0;
   for (auto _ : state) {
-    const auto& s = b->states[i];
+    const auto& s = states[i];
     const bool v = b->world->isValid(s.first, s.second, ctx);
     collisions += v ? 0 : 1;
     benchmark::DoNotOptimize(v);
-    i = (i + 1) % b->states.size();
+    i = (i + 1) % states.size();
   }
-  state.counters["collision_fraction"] = b->collision_fraction;
+  state.counters["collision_fraction"] = free_only ? 0.0 : b->collision_fraction;
   state.counters["pairs"] = static_cast<double>(b->world->candidatePairs().size());
+  state.counters["body_pairs"] = static_cast<double>(b->world->candidateBodyPairs().size());
   benchmark::DoNotOptimize(collisions);
 }
 
@@ -122,9 +133,11 @@ struct Registration {
         if (!*holder) *holder = makeBench(setup, scene, held);
         return *holder;
       };
-      const std::string suffix = setup.substr(0, setup.find("_shelves")) + "/" + scene;
+      const std::string suffix = setup + "/" + scene;
       benchmark::RegisterBenchmark(("BM_CollisionCheck/" + suffix).c_str(),
-                                   [get](benchmark::State& st) { bmCheck(st, get()); });
+                                   [get](benchmark::State& st) { bmCheck(st, get(), false); });
+      benchmark::RegisterBenchmark(("BM_CollisionCheckFree/" + suffix).c_str(),
+                                   [get](benchmark::State& st) { bmCheck(st, get(), true); });
       benchmark::RegisterBenchmark(("BM_CollisionCheckFcl/" + suffix).c_str(),
                                    [get](benchmark::State& st) { bmCheckFcl(st, get()); });
     }

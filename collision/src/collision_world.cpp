@@ -310,7 +310,12 @@ Expected<CollisionWorld> CollisionWorld::create(const BimanualSetup& setup, cons
       bp.b = static_cast<std::uint16_t>(bj);
       if (x.kind == BodyKind::kObstacle) std::swap(bp.a, bp.b);
       bp.cls = cls;
-      bp.b_static = w.bodies_[bp.b].kind == BodyKind::kObstacle;
+      // Obstacles are pre-tested as boxes (a's sphere vs the obstacle's box), except spheres: sphere vs sphere.
+      const auto isSphereObstacle = [&](std::size_t body) {
+        return w.bodies_[body].kind == BodyKind::kObstacle && shapes_of[body].size() == 1 &&
+               w.shapes_[static_cast<std::size_t>(shapes_of[body][0])].kind == K::kSphere;
+      };
+      bp.b_static = w.bodies_[bp.b].kind == BodyKind::kObstacle && !isSphereObstacle(bp.b);
       {
         const double ra = w.bodies_[bp.a].bound_radius;
         const double rb = bp.b_static ? 0.0 : w.bodies_[bp.b].bound_radius;
@@ -326,7 +331,7 @@ Expected<CollisionWorld> CollisionWorld::create(const BimanualSetup& setup, cons
           p.a = static_cast<std::uint16_t>(a);
           p.b = static_cast<std::uint16_t>(b);
           p.cls = cls;
-          p.b_static = b >= w.num_static_begin_;
+          p.b_static = b >= w.num_static_begin_ && w.shapes_[static_cast<std::size_t>(b)].kind != K::kSphere;
           const CollisionShape& A = w.shapes_[static_cast<std::size_t>(a)];
           const CollisionShape& B = w.shapes_[static_cast<std::size_t>(b)];
           const double pad = w.padding_;
