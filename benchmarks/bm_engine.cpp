@@ -1,0 +1,138 @@
+// BM_Plan/iiwa_shelves/<query>: planning (RRT-Connect only) over 10 fixed seeds per iteration, with the
+// median planning time and the success rate as counters. BM_Pipeline/iiwa_shelves/<query>: the whole
+// pipeline (plan, shortcut, retime, 1 kHz samples, verification), same layout.
+// BM_InterpolationStep/<setup>: one predictor-corrector step with its validity check.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "duet/engine/pipeline.hpp"
+
+namespace {
+
+const std::string kRobots = DUET_ROBOTS_DIR;
+
+duet::Problem load(const std::string& setup, const std::string& scene, const std::string& transform) {
+  duet::ProblemSpec spec;
+  spec.setup_file = kRobots + "/setups/" + setup + ".json";
+  spec.scene_file = kRobots + "/scenes/" + scene + ".json";
+  spec.transform = transform;
+  auto p = duet::loadProblem(spec);
+  if (!p.ok()) throw std::runtime_error(p.error().describe());
+  return std::move(p).value();
+}
+
+duet::Endpoint key(const duet::Problem& p, const std::string& name) {
+  std::ifstream in(p.setup->file);
+  const auto q = nlohmann::json::parse(in).at("key_configurations").at(name);
+  duet::VectorX l(7), r(7);
+  for (int i = 0; i < 7; ++i) {
+    l[i] = q[static_cast<std::size_t>(i)].get<double>();
+    r[i] = q[static_cast<std::size_t>(7 + i)].get<double>();
+  }
+  return duet::Endpoint::configuration(l, r);
+}
+
+const duet::Problem& iiwa() {
+  static const duet::Problem p = load("dual_iiwa14_shelves", "iiwa_shelves", "T1");
+  return p;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+void bmPlan(benchmark::State& state, const char* from, const char* to, bool pipeline) {
+  const duet::Problem& p = iiwa();
+  const duet::Endpoint a = key(p, from), b = key(p, to);
+  std::vector<double> times, durations;
+  int ok = 0, total = 0;
+  for (auto _ : state) {
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      ++total;
+      if (pipeline) {
+        duet::PipelineSettings s;
+        s.planner.seed = seed;
+        s.planner.time_limit = 10.0;
+        duet::Pipeline pipe(p, s);
+        const auto r = pipe.run(a, b);
+        if (r.status == duet::PipelineStatus::kVerified) {
+          ++ok;
+          times.push_back(r.times.total);
+          durations.push_back(r.duration);
+        }
+      } else {
+        duet::PlannerSettings s;
+        s.seed = seed;
+        s.time_limit = 10.0;
+        duet::RrtConnectPlanner planner(p.system, s);
+        const auto r = planner.plan(a, b);
+        if (r.status == duet::PlanStatus::kSolved) {
+          ++ok;
+          times.push_back(r.stats.time_total);
+        }
+      }
+    }
+  }
+  state.counters["median_ms"] = median(times) * 1e3;
+  state.counters["success_rate"] = total ? static_cast<double>(ok) / total : 0.0;
+  if (pipeline) state.counters["median_duration_s"] = median(durations);
+}
+
+void bmInterpolationStep(benchmark::State& state, const char* setup, const char* scene) {
+  const duet::Problem p = load(setup, scene, "T1");
+  const duet::BimanualSystem& sys = *p.system;
+  duet::SystemWorkspace ws(sys.world());
+  std::mt19937_64 rng(3);
+  // Valid states and a leader step of 0.02 rad from each.
+  std::vector<duet::VectorX> states, targets;
+  duet::VectorX qL(sys.leaderDof()), qF(sys.followerDof()), q(sys.dof());
+  while (states.size() < 256) {
+    for (int i = 0; i < sys.leaderDof(); ++i)
+      qL[i] = std::uniform_real_distribution<double>(sys.leaderModel().samplingLower()[i], sys.leaderModel().samplingUpper()[i])(rng);
+    if (sys.liftRandom(qL, rng, ws, qF) != duet::IkStatus::kSolved) continue;
+    q << qL, qF;
+    if (sys.check(q, ws) != duet::StateStatus::kValid) continue;
+    states.push_back(q);
+    duet::VectorX t = qL;
+    for (int i = 0; i < t.size(); ++i) t[i] += std::uniform_real_distribution<double>(-0.02, 0.02)(rng);
+    targets.push_back(t);
+  }
+  duet::InterpolationSettings is;
+  duet::InterpolationCounters counters;
+  duet::VectorX out;
+  std::size_t k = 0;
+  int valid = 0, n = 0;
+  for (auto _ : state) {
+    const std::size_t i = k++ & 255;
+    const auto st = duet::interpolationStep(sys, states[i], targets[i], states[i].tail(sys.followerDof()), is, ws, counters, out);
+    valid += st == duet::StateStatus::kValid;
+    ++n;
+  }
+  state.counters["valid_fraction"] = n ? static_cast<double>(valid) / n : 0.0;
+}
+
+int registerAll() {
+  const std::pair<const char*, const char*> queries[] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
+  const char* names[] = {"top_to_middle", "middle_to_bottom", "bottom_to_top"};
+  for (int i = 0; i < 3; ++i) {
+    benchmark::RegisterBenchmark((std::string("BM_Plan/iiwa_shelves/") + names[i]).c_str(), bmPlan, queries[i].first,
+                                 queries[i].second, false)
+        ->Iterations(1)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark((std::string("BM_Pipeline/iiwa_shelves/") + names[i]).c_str(), bmPlan,
+                                 queries[i].first, queries[i].second, true)
+        ->Iterations(1)->Unit(benchmark::kMillisecond);
+  }
+  benchmark::RegisterBenchmark("BM_InterpolationStep/dual_iiwa14_shelves", bmInterpolationStep, "dual_iiwa14_shelves", "iiwa_shelves");
+  benchmark::RegisterBenchmark("BM_InterpolationStep/dual_gen3", bmInterpolationStep, "dual_gen3", "gen3_sparse");
+  benchmark::RegisterBenchmark("BM_InterpolationStep/dual_ur5", bmInterpolationStep, "dual_ur5", "ur5_sparse");
+  return 0;
+}
+const int kRegistered = registerAll();
+
+}  // namespace
