@@ -192,8 +192,8 @@ void BM_KdTreeInsert(benchmark::State& state) {
     tree.clear();
     for (const auto& p : data.points) benchmark::DoNotOptimize(tree.insert(p));
   }
-  state.counters["ns_per_insert"] = benchmark::Counter(static_cast<double>(kN) * static_cast<double>(state.iterations()) * 1e-9,
-                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // Time per iteration / 10^4 = time per insertion; items_per_second = insertions per second.
+  state.SetItemsProcessed(static_cast<std::int64_t>(kN) * static_cast<std::int64_t>(state.iterations()));
   state.counters["depth"] = static_cast<double>(tree.depth());
 }
 

@@ -106,19 +106,6 @@ bool blockDistances(const double* coords, const double* qn, const double* w2, co
   return true;
 }
 
-// Boxes are stored as floats rounded outwards, so they still contain their points (halves the memory a query
-// walks through; the bound is computed in double from the exactly converted floats).
-float floatBelow(double x) {
-  auto f = static_cast<float>(x);
-  if (static_cast<double>(f) > x) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
-  return f;
-}
-float floatAbove(double x) {
-  auto f = static_cast<float>(x);
-  if (static_cast<double>(f) < x) f = std::nextafter(f, std::numeric_limits<float>::infinity());
-  return f;
-}
-
 // Weights and periods of a metric, zero / +inf padded to kMaxDof.
 void metricArrays(const WeightedWrappedMetric& m, double* w2, double* period) {
   for (int j = 0; j < kMaxDof; ++j) {
@@ -276,16 +263,9 @@ std::uint32_t KdTree::allocBlock() {
   return static_cast<std::uint32_t>(blocks_.size() - 1);
 }
 
-void KdTree::setBox(Node& node, const double* lo, const double* hi) {
-  for (int j = 0; j < kMaxDof; ++j) {
-    node.lo[static_cast<std::size_t>(j)] = floatBelow(lo[j]);
-    node.hi[static_cast<std::size_t>(j)] = floatAbove(hi[j]);
-  }
-}
-
 void KdTree::setLeafBox(Node& node, const LeafBlock& block) const {
-  node.lo.fill(0.0F);
-  node.hi.fill(0.0F);
+  node.lo.fill(0.0);
+  node.hi.fill(0.0);
   for (int j = 0; j < dim_; ++j) {
     const double* c = block.coords.data() + static_cast<std::size_t>(j) * kLeafCapacity;
     double lo = kInf;
@@ -294,8 +274,8 @@ void KdTree::setLeafBox(Node& node, const LeafBlock& block) const {
       lo = std::min(lo, c[s]);
       hi = std::max(hi, c[s]);
     }
-    node.lo[static_cast<std::size_t>(j)] = floatBelow(lo);
-    node.hi[static_cast<std::size_t>(j)] = floatAbove(hi);
+    node.lo[static_cast<std::size_t>(j)] = lo;
+    node.hi[static_cast<std::size_t>(j)] = hi;
   }
 }
 
@@ -312,10 +292,8 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     root_ = allocNode();
     Node& root = nodes_[root_];
     root.block = allocBlock();
-    for (int j = 0; j < dim_; ++j) {
-      root.lo[static_cast<std::size_t>(j)] = floatBelow(xn[static_cast<std::size_t>(j)]);
-      root.hi[static_cast<std::size_t>(j)] = floatAbove(xn[static_cast<std::size_t>(j)]);
-    }
+    root.lo = xn;
+    root.hi = xn;
   }
 
   std::array<std::uint32_t, kMaxDepth> path;
@@ -325,8 +303,8 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     Node& n = nodes_[id];
     for (int j = 0; j < dim_; ++j) {
       const auto u = static_cast<std::size_t>(j);
-      n.lo[u] = std::min(n.lo[u], floatBelow(xn[u]));
-      n.hi[u] = std::max(n.hi[u], floatAbove(xn[u]));
+      n.lo[u] = std::min(n.lo[u], xn[u]);
+      n.hi[u] = std::max(n.hi[u], xn[u]);
     }
     ++n.count;
     if (n.left == kNone) break;
@@ -389,7 +367,7 @@ void KdTree::splitLeaf(std::uint32_t node, std::uint32_t index, const double* xn
   double spread = -1.0;
   for (int j = 0; j < dim_; ++j) {
     const auto u = static_cast<std::size_t>(j);
-    const double s = metric_.weight(j) * static_cast<double>(nodes_[node].hi[u] - nodes_[node].lo[u]);
+    const double s = metric_.weight(j) * (nodes_[node].hi[u] - nodes_[node].lo[u]);
     if (s > spread) {
       spread = s;
       dim = j;
@@ -488,7 +466,8 @@ void KdTree::build(std::uint32_t node, std::size_t begin, std::size_t end) {
       b.index[s] = scratch_[i];
     }
     Node& n = nodes_[node];
-    setBox(n, lo.data(), hi.data());
+    n.lo = lo;
+    n.hi = hi;
     n.left = n.right = kNone;
     n.block = block;
     n.count = static_cast<std::uint32_t>(m);
@@ -519,7 +498,8 @@ void KdTree::build(std::uint32_t node, std::size_t begin, std::size_t end) {
   const std::uint32_t right = allocNode();
   {
     Node& n = nodes_[node];
-    setBox(n, lo.data(), hi.data());
+    n.lo = lo;
+    n.hi = hi;
     n.left = left;
     n.right = right;
     n.block = kNone;
@@ -553,15 +533,13 @@ int KdTree::depth() const {
 double KdTree::boxBound(const Node& node, const double* qn) const {
   // Fixed size kMaxDof (padding contributes 0) so Eigen emits unrolled packet code.
   using Dims = Eigen::Array<double, kMaxDof, 1>;
-  using FloatDims = Eigen::Array<float, kMaxDof, 1>;
-  const Dims lo = Eigen::Map<const FloatDims>(node.lo.data()).cast<double>();
-  const Dims hi = Eigen::Map<const FloatDims>(node.hi.data()).cast<double>();
+  const Eigen::Map<const Dims> lo(node.lo.data());
+  const Eigen::Map<const Dims> hi(node.hi.data());
   const Eigen::Map<const Dims> q(qn);
   const Dims gap = (lo - q).max(q - hi).max(0.0);
-  // Wrapped dimension: going the other way round the circle costs period - width - gap (>= 0 up to the float
-  // rounding of the box, hence the clamp, since the box and q lie in [-π, π]); on plain dimensions period is
-  // +inf and the min is a no-op.
-  const Dims circular = gap.min(Eigen::Map<const Dims>(period_.data()) - (hi - lo) - gap).max(0.0);
+  // Wrapped dimension: going the other way round the circle costs period - width - gap (>= 0 since the box and
+  // q lie in [-π, π]); on plain dimensions period is +inf and the min is a no-op.
+  const Dims circular = gap.min(Eigen::Map<const Dims>(period_.data()) - (hi - lo) - gap);
   return (Eigen::Map<const Dims>(w2_.data()) * circular.square()).sum();
 }
 

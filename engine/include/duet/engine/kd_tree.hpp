@@ -97,7 +97,7 @@ class LinearScan {
 /// Thread-safety: const queries may run concurrently; insert/reserve/clear need exclusive access.
 class KdTree {
  public:
-  /// Points per leaf. 16 measured best among 8/16/32 at d = 14 (docs/nearest_neighbor.md).
+  /// Points per leaf (8 and 32 measured no better at d = 14; docs/nearest_neighbor.md).
   static constexpr int kLeafCapacity = 16;
   /// Largest allowed fraction of a subtree's points in one child before that subtree is rebuilt.
   static constexpr double kBalance = 0.8;
@@ -144,8 +144,8 @@ class KdTree {
   static constexpr std::uint32_t kNone = 0xFFFFFFFFU;
 
   struct Node {
-    std::array<float, kMaxDof> lo;  // box of the normalised coordinates below this node, tight up to the
-    std::array<float, kMaxDof> hi;  // outward float rounding (entries >= dimension are 0)
+    std::array<double, kMaxDof> lo;  // tight box of the normalised coordinates below this node
+    std::array<double, kMaxDof> hi;  // (entries >= dimension are 0)
     double split_value = 0.0;        // insert routing: x < split -> left, x > split -> right, tie -> smaller
     std::uint32_t left = kNone;      // kNone for a leaf
     std::uint32_t right = kNone;
@@ -170,7 +170,6 @@ class KdTree {
   void collect(std::uint32_t node, bool keep_root, std::uint32_t root);
   void build(std::uint32_t node, std::size_t begin, std::size_t end);
   void setLeafBox(Node& node, const LeafBlock& block) const;
-  static void setBox(Node& node, const double* lo, const double* hi);
   [[nodiscard]] double boxBound(const Node& node, const double* qn) const;
   // Squared distances from qn to the 16 slots of `block` into d2; false (d2 unset) if none can be < worst.
   bool leafDistances(const LeafBlock& block, const double* qn, double worst, double* d2) const;
