@@ -226,7 +226,11 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
   if (sys.liftRandom(qL, rng_, ws_, qF) != IkStatus::kSolved) {
     ++r.stats.interpolation.ik_failures;
     ++r.stats.sample_failures;
-    return false;
+    if (!settings_.unlifted_samples) return false;
+    // Keep the sample as a direction: a uniform follower part. The extension toward it stays on the
+    // manifold (every step is corrected by IK) and stops where the constraint becomes infeasible.
+    const RobotModel& F = sys.followerModel();
+    for (int i = 0; i < nF; ++i) qF[i] = std::uniform_real_distribution<double>(F.samplingLower()[i], F.samplingUpper()[i])(rng_);
   }
   q.resize(nL + nF);
   q << qL, qF;

@@ -63,6 +63,9 @@ struct PlannerSettings {
   double range = 1.2;                       ///< rad: leader joint distance (2-norm) of one extend (joint mode)
   double cartesian_range = 0.3;             ///< m: leader tool distance of one extend (Cartesian mode)
   double goal_bias = 0.05;                  ///< probability of sampling a root of the other tree
+  /// Use leader samples whose follower lift failed as extension directions (follower part uniform) instead
+  /// of discarding them. The tree stays on the manifold either way.
+  bool unlifted_samples = true;
   SamplerMode sampler = SamplerMode::kJoint;
   OrientationConstraint orientation;        ///< Cartesian mode only
   /// Workspace box of the Cartesian sampler (world frame); empty = the system's reachability box.
