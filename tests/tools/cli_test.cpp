@@ -1,0 +1,207 @@
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "../../tools/duet/query.hpp"
+#include "test_paths.hpp"
+
+using namespace duet;
+using namespace duet::cli;
+
+namespace {
+
+std::string tempDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("duet_cli_test_" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+std::string robotsDir() { return test::robotsPath(""); }
+
+std::string writeQuery(const std::string& dir, const std::string& name, const nlohmann::json& j) {
+  const std::string path = (std::filesystem::path(dir) / name).string();
+  std::ofstream(path) << j.dump(1);
+  return path;
+}
+
+nlohmann::json iiwaQueryJson() {
+  std::ifstream in(test::robotsPath("queries/iiwa_top_middle.json"));
+  return nlohmann::json::parse(in);
+}
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a bad query field gives an error naming the file, the field and the value") {
+  const std::string dir = tempDir("bad");
+  struct Case {
+    const char* pointer;  // JSON pointer to change
+    nlohmann::json value;
+    const char* field;    // expected field in the error
+  };
+  const Case cases[] = {
+      {"/options/sampler", "sideways", "options.sampler"},
+      {"/options/seed", -3, "options.seed"},
+      {"/options/time_limit", 0.0, "options.time_limit"},
+      {"/options/leader", "middle", "options.leader"},
+      {"/options/simplify", "yes", "options.simplify"},
+      {"/options/preimages", 0, "options.preimages"},
+      {"/options/frobnicate", 1, "options.frobnicate"},
+      {"/start/left", "not a vector", "start.left"},
+      {"/goal/right/2", "x", "goal.right[2]"},
+      {"/constraint", 7, "constraint"},
+      {"/setup", 3, "setup"},
+      {"/extra", 1, "extra"},
+  };
+  for (const Case& c : cases) {
+    nlohmann::json j = iiwaQueryJson();
+    j[nlohmann::json::json_pointer(c.pointer)] = c.value;
+    const std::string path = writeQuery(dir, "q.json", j);
+    const auto q = parseQuery(path, robotsDir());
+    INFO(c.pointer);
+    REQUIRE_FALSE(q.ok());
+    CHECK(q.error().file == path);
+    CHECK(q.error().field == c.field);
+    CHECK(q.error().describe().find(c.field) != std::string::npos);
+  }
+  // A missing endpoint names it.
+  nlohmann::json j = iiwaQueryJson();
+  j.erase("goal");
+  auto q = parseQuery(writeQuery(dir, "q.json", j), robotsDir());
+  REQUIRE_FALSE(q.ok());
+  CHECK(q.error().field.find("goal") != std::string::npos);
+  // Wrong joint counts are found against the setup.
+  for (int n : {1, 6, 8}) {
+    j = iiwaQueryJson();
+    j["start"]["right"] = std::vector<double>(static_cast<std::size_t>(n), 0.1);
+    q = parseQuery(writeQuery(dir, "q.json", j), robotsDir());
+    REQUIRE(q.ok());
+    const auto p = makeProblem(q.value());
+    REQUIRE_FALSE(p.ok());
+    CHECK(p.error().field == "start.right");
+    CHECK(p.error().value == std::to_string(n) + " values");
+  }
+  // The program's plan logic returns exit code 2 for bad input and names the field.
+  j = iiwaQueryJson();
+  j["options"]["sampler"] = "sideways";
+  std::ostringstream out, err;
+  CHECK(runPlan(writeQuery(dir, "q.json", j), PlanOptions{dir, false, "", true}, robotsDir(), out, err) == kExitBadInput);
+  CHECK(err.str().find("options.sampler") != std::string::npos);
+  CHECK(runPlan(dir + "/missing.json", PlanOptions{dir, false, "", true}, robotsDir(), out, err) == kExitBadInput);
+}
+
+TEST_CASE("query paths starting with robots/ resolve against the robots directory, others against the query file") {
+  JsonReader rd("/some/where/q.json");
+  CHECK(resolveQueryPath(rd, "robots/setups/x.json", "/opt/robots") == "/opt/robots/setups/x.json");
+  CHECK(resolveQueryPath(rd, "x.json", "/opt/robots") == "/some/where/x.json");
+  CHECK(resolveQueryPath(rd, "/abs/x.json", "/opt/robots") == "/abs/x.json");
+  const auto q = parseQuery(test::robotsPath("queries/demo_tray.json"), robotsDir());
+  REQUIRE(q.ok());
+  CHECK(std::filesystem::exists(q.value().setup_file));
+  CHECK(std::filesystem::exists(q.value().scene_file));
+  CHECK(q.value().orientation.enabled);
+  CHECK(q.value().sampler == SamplerMode::kCartesian);
+}
+
+TEST_CASE("duet plan of an iiwa query writes a verified trajectory whose CSV and JSON agree") {
+  const std::string dir = tempDir("plan");
+  std::ostringstream out, err;
+  const int code = runPlan(test::robotsPath("queries/iiwa_top_middle.json"), PlanOptions{dir, false, "", true},
+                           robotsDir(), out, err);
+  INFO(out.str() << err.str());
+  REQUIRE(code == kExitOk);
+  CHECK(out.str().find("verified") != std::string::npos);
+
+  std::ifstream jin(dir + "/trajectory.json");
+  const nlohmann::json j = nlohmann::json::parse(jin);
+  CHECK(j.at("format") == "duet-trajectory-1");
+  CHECK(j.at("status") == "verified");
+  const auto& names = j.at("joint_names");
+  REQUIRE(names.size() == 14);
+  for (std::size_t i = 0; i < 14; ++i)
+    CHECK(names[i].get<std::string>().rfind(i < 7 ? "left/" : "right/", 0) == 0);
+  const auto& time = j.at("time");
+  const auto& pos = j.at("positions");
+  REQUIRE(time.size() >= 2);
+  REQUIRE(pos.size() == time.size());
+  CHECK(time.back().get<double>() == Approx(j.at("duration_s").get<double>()).margin(1e-12));
+  CHECK(j.at("max_residual_position_m").get<double>() <= 1e-10);
+
+  std::ifstream cin(dir + "/trajectory.csv");
+  std::string line;
+  REQUIRE(std::getline(cin, line));
+  const auto header = splitCsv(line);
+  REQUIRE(header.size() == 15);
+  CHECK(header[0] == "time");
+  for (std::size_t i = 0; i < 14; ++i) CHECK(header[i + 1] == names[i].get<std::string>());
+  std::size_t rows = 0;
+  std::mt19937 rng(5);
+  double last_time = -1;
+  while (std::getline(cin, line)) {
+    const auto cells = splitCsv(line);
+    REQUIRE(cells.size() == 15);
+    last_time = std::stod(cells[0]);
+    CHECK(last_time == time[rows].get<double>());  // %.17g round-trips exactly
+    if (rng() % 50 == 0)
+      for (std::size_t i = 0; i < 14; ++i) CHECK(std::stod(cells[i + 1]) == pos[rows][i].get<double>());
+    ++rows;
+  }
+  CHECK(rows == time.size());
+  CHECK(last_time == Approx(j.at("duration_s").get<double>()).margin(1e-12));
+}
+
+TEST_CASE("the viewer page embeds the data with every < escaped in place of the placeholder") {
+  const std::string tpl = "<html><script>window.DUET_VIEWER_DATA = /*DUET_VIEWER_DATA*/null;</script></html>";
+  const nlohmann::json data = {{"bodies", nlohmann::json::array()}, {"summary", {{"setup", "</script><b>"}}}};
+  const std::string page = fillViewerTemplate(tpl, data);
+  CHECK(page.find("/*DUET_VIEWER_DATA*/") == std::string::npos);
+  CHECK(page.find("</script><b>") == std::string::npos);
+  CHECK(page.find("\\u003c/script>\\u003cb>") != std::string::npos);
+  const auto a = page.find("= ") + 2, b = page.rfind(";</script>");
+  CHECK(nlohmann::json::parse(page.substr(a, b - a)) == data);
+  CHECK(fillViewerTemplate("no placeholder", data).empty());
+}
+
+TEST_CASE("exports list joints left then right whichever arm leads") {
+  for (Arm leader : {Arm::kLeft, Arm::kRight}) {
+    ProblemSpec spec;
+    spec.setup_file = test::robotsPath("setups/dual_gen3.json");
+    spec.transform = "T2";
+    spec.leader = leader;
+    spec.system.reachability_samples = 0;
+    const auto p = loadProblem(spec);
+    REQUIRE(p.ok());
+    const BimanualSystem& sys = *p.value().system;
+    const auto names = leftRightJointNames(sys);
+    const auto order = leftRightOrder(sys);
+    REQUIRE(names.size() == 14);
+    for (std::size_t i = 0; i < 14; ++i) CHECK(names[i].rfind(i < 7 ? "left/" : "right/", 0) == 0);
+    // The order maps a full state onto (q_left, q_right).
+    std::mt19937_64 rng(static_cast<std::uint64_t>(index(leader)) + 3);
+    for (int trial = 0; trial < 20; ++trial) {
+      VectorX q(14), ql, qr;
+      for (int i = 0; i < 14; ++i) q[i] = std::uniform_real_distribution<double>(-2, 2)(rng);
+      sys.toLeftRight(q, ql, qr);
+      for (int i = 0; i < 7; ++i) {
+        CHECK(q[order[static_cast<std::size_t>(i)]] == ql[i]);
+        CHECK(q[order[static_cast<std::size_t>(7 + i)]] == qr[i]);
+      }
+    }
+    SampledTrajectory tr;
+    tr.time = {0.0, 0.5, 1.0};
+    tr.q = Eigen::MatrixXd::Random(14, 3);
+    const std::string csv = trajectoryCsv(sys, tr);
+    CHECK(std::count(csv.begin(), csv.end(), '\n') == 4);
+    CHECK(csv.rfind("time,left/", 0) == 0);
+  }
+}

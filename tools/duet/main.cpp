@@ -1,0 +1,122 @@
+// The duet command-line program: plan a query, run the demo, benchmarks, query generation (docs/cli.md).
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "query.hpp"
+
+#ifndef DUET_VIEWER_TEMPLATE
+#define DUET_VIEWER_TEMPLATE ""
+#endif
+
+namespace {
+
+/// The viewer template: $DUET_VIEWER_TEMPLATE, else the build-time path.
+std::string viewerTemplate() {
+  if (const char* env = std::getenv("DUET_VIEWER_TEMPLATE"); env && *env) return env;
+  return DUET_VIEWER_TEMPLATE;
+}
+
+/// The robots directory: $DUET_ROBOTS_DIR, else the build-time path.
+std::string robotsDir() {
+  if (const char* env = std::getenv("DUET_ROBOTS_DIR"); env && *env) return env;
+  return DUET_ROBOTS_DIR;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace duet::cli;
+  CLI::App app{"duet: coordinated bimanual motion planning under a hard relative-pose constraint"};
+  app.require_subcommand(1);
+
+  std::string query_file;
+  PlanOptions plan_opt;
+  auto* plan = app.add_subcommand("plan", "plan a query file into a verified trajectory");
+  plan->add_option("query", query_file, "query JSON file (docs/cli.md)")->required();
+  plan->add_option("--out", plan_opt.out_dir, "output directory")->capture_default_str();
+  plan->add_flag("--view", plan_opt.view, "also write trajectory.html (the viewer)");
+
+  std::string demo_out = "out";
+  auto* demo = app.add_subcommand("demo", "tray transport with two Kinova Gen3 across spheres (writes the viewer)");
+  demo->add_option("--out", demo_out, "output directory")->capture_default_str();
+
+  auto* bench = app.add_subcommand("bench", "benchmarks");
+  bench->require_subcommand(1);
+  IiwaBenchOptions iiwa;
+  auto* b_iiwa = bench->add_subcommand("iiwa-shelves", "the paper's Table I: 3 queries x seeds");
+  b_iiwa->add_option("--seeds", iiwa.seeds, "seeds per query")->capture_default_str()->check(CLI::PositiveNumber);
+  b_iiwa->add_option("--time-limit", iiwa.time_limit, "planning time limit [s]")->capture_default_str();
+  b_iiwa->add_flag("--quick", iiwa.quick, "3 seeds per query");
+  b_iiwa->add_option("--json", iiwa.json_file, "write the results as JSON");
+  b_iiwa->add_option("--min-success", iiwa.min_success, "exit 1 below this success rate (0..1)")->check(CLI::Range(0.0, 1.0));
+
+  PlatformBenchOptions plat;
+  std::string shard;
+  auto* b_plat = bench->add_subcommand("platforms", "the paper's Table II: Gen3 and UR5 x scenes x constraints");
+  b_plat->add_flag("--quick", plat.quick, "3 queries per cell");
+  b_plat->add_option("--threads", plat.threads, "queries in parallel")->capture_default_str()->check(CLI::PositiveNumber);
+  b_plat->add_option("--shard", shard, "i/n: every n-th query starting at i");
+  b_plat->add_option("--time-limit", plat.time_limit, "planning time limit per query [s]")->capture_default_str();
+  b_plat->add_flag("--from-poses", plat.from_poses, "plan from the recorded leader tool poses");
+  b_plat->add_option("--preimages", plat.preimages, "preimages per pose with --from-poses")->capture_default_str();
+  b_plat->add_option("--json", plat.json_file, "write the results as JSON");
+  b_plat->add_option("--queries", plat.queries_file, "query set (default robots/queries/platforms.json)");
+  b_plat->add_option("--only", plat.only, "only cells whose 'platform/scene/constraint' contains this");
+  b_plat->add_option("--min-success", plat.min_success, "exit 1 below this overall PSR (0..1)")->check(CLI::Range(0.0, 1.0));
+  bool baseline = false;
+  b_plat->add_flag("--baseline", baseline, "also run the naive baseline (not available yet)");
+
+  GenQueriesOptions gen;
+  auto* g = app.add_subcommand("gen-queries", "generate robots/queries/platforms.json (fixed seed)");
+  g->add_option("--seed", gen.seed, "generator seed")->capture_default_str();
+  g->add_option("--out", gen.out_file, "output file (default robots/queries/platforms.json)");
+  g->add_option("--none-count", gen.none_count, "queries per obstacle-free cell")->capture_default_str();
+  g->add_option("--obstacle-count", gen.obstacle_count, "queries per obstacle cell")->capture_default_str();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitBadInput;
+  }
+  const std::string robots = robotsDir();
+  if (plan->parsed()) {
+    plan_opt.viewer_template = viewerTemplate();
+    return runPlan(query_file, plan_opt, robots, std::cout, std::cerr);
+  }
+  if (demo->parsed()) {
+    PlanOptions o;
+    o.out_dir = demo_out;
+    o.view = true;
+    o.viewer_template = viewerTemplate();
+    return runPlan((std::filesystem::path(robots) / "queries" / "demo_tray.json").string(), o, robots, std::cout,
+                   std::cerr);
+  }
+  if (b_iiwa->parsed()) {
+    if (iiwa.quick) iiwa.seeds = std::min(iiwa.seeds, 3);
+    return benchIiwaShelves(iiwa, robots);
+  }
+  if (b_plat->parsed()) {
+    if (baseline) std::cerr << "duet: --baseline: the naive baseline is not available yet; running duet only\n";
+    if (!shard.empty()) {
+      const auto slash = shard.find('/');
+      try {
+        if (slash == std::string::npos) throw std::invalid_argument(shard);
+        plat.shard_index = std::stoi(shard.substr(0, slash));
+        plat.shard_count = std::stoi(shard.substr(slash + 1));
+      } catch (const std::exception&) {
+        std::cerr << "duet: --shard: expected i/n, got '" << shard << "'\n";
+        return kExitBadInput;
+      }
+      if (plat.shard_count < 1 || plat.shard_index < 0 || plat.shard_index >= plat.shard_count) {
+        std::cerr << "duet: --shard: need 0 <= i < n, got '" << shard << "'\n";
+        return kExitBadInput;
+      }
+    }
+    return benchPlatforms(plat, robots);
+  }
+  if (g->parsed()) return genQueries(gen, robots);
+  return kExitBadInput;
+}

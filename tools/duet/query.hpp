@@ -1,0 +1,310 @@
+#pragma once
+/// The query files of the duet program (format in docs/cli.md) and the `duet plan` logic, header-only so that
+/// tests/tools can include it. Not a hot path. Thread-safety: parseQuery/makeProblem are reentrant; a loaded
+/// Problem is shared as const, one Pipeline per thread.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "duet/engine/export.hpp"
+#include "duet/engine/pipeline.hpp"
+#include "duet/engine/problem.hpp"
+#include "duet/kinematics/json_reader.hpp"
+
+namespace duet::cli {
+
+/// Exit codes of the program.
+inline constexpr int kExitOk = 0;          ///< a verified trajectory
+inline constexpr int kExitFailure = 1;     ///< planning or verification failed
+inline constexpr int kExitBadInput = 2;    ///< bad command line or input file
+
+/// A start or goal as written in a query: a configuration (left/right) or a leader tool pose in world.
+struct EndpointSpec {
+  bool is_pose = false;
+  VectorX left, right;
+  Eigen::Isometry3d X_WT = Eigen::Isometry3d::Identity();
+  std::string field;  ///< "start" or "goal" (for error messages)
+};
+
+/// A parsed query file.
+struct Query {
+  std::string file;        ///< the query file ("" for queries built in code)
+  std::string setup_file;  ///< resolved absolute/relative path
+  std::string scene_file;  ///< "" = no obstacles
+  std::string constraint = "T1";                   ///< transform name ("explicit" with explicit_X_LR)
+  std::optional<Eigen::Isometry3d> explicit_X_LR;  ///< {"xyz","rpy"} constraint
+  EndpointSpec start, goal;
+  OrientationConstraint orientation;  ///< enabled => Cartesian sampler
+  std::uint64_t seed = 1;
+  double time_limit = 10.0;  ///< s
+  SamplerMode sampler = SamplerMode::kJoint;
+  int preimages = 8;
+  std::optional<Arm> leader;
+  bool simplify = true;
+  double control_rate = kDefaultControlRate;  ///< Hz
+};
+
+/// Resolves a file name of a query: "robots/<rest>" against `robots_dir`, other relative names against the
+/// query file's directory (`reader`), absolute names as they are.
+inline std::string resolveQueryPath(const JsonReader& reader, const std::string& name, const std::string& robots_dir) {
+  if (name.rfind("robots/", 0) == 0 && !robots_dir.empty()) return (std::filesystem::path(robots_dir) / name.substr(7)).string();
+  return reader.resolve(name);
+}
+
+namespace detail {
+
+inline EndpointSpec parseEndpoint(const JsonReader& rd, const nlohmann::json& q, const std::string& key) {
+  EndpointSpec e;
+  e.field = key;
+  const nlohmann::json& j = rd.require(q, key, "");
+  if (!j.is_object()) rd.fail(key, j.dump(), "must be an object {\"left\": [..], \"right\": [..]} or {\"pose\": {..}}");
+  if (j.contains("pose")) {
+    e.is_pose = true;
+    e.X_WT = rd.pose(j, "pose", key);
+  } else if (j.contains("left") || j.contains("right")) {
+    e.left = rd.vector(j, "left", key, -1);
+    e.right = rd.vector(j, "right", key, -1);
+  } else {
+    rd.fail(key, j.dump(), "needs \"left\" and \"right\" (a configuration) or \"pose\"");
+  }
+  return e;
+}
+
+inline bool boolean(const JsonReader& rd, const nlohmann::json& obj, const std::string& key, const std::string& path) {
+  const nlohmann::json& v = rd.require(obj, key, path);
+  if (!v.is_boolean()) rd.fail(path.empty() ? key : path + "." + key, v.dump(), "must be true or false");
+  return v.get<bool>();
+}
+
+}  // namespace detail
+
+/// Parses a query file. Errors (LoadError) name the file, the field and the value.
+inline Expected<Query> parseQuery(const std::string& path, const std::string& robots_dir) {
+  auto parsed = JsonReader::parseFile(path);
+  if (!parsed.ok()) return parsed.error();
+  const nlohmann::json& q = parsed.value();
+  JsonReader rd(path);
+  Query out;
+  out.file = path;
+  try {
+    if (!q.is_object()) rd.fail("", q.dump().substr(0, 40), "a query must be a JSON object");
+    for (const auto& [k, v] : q.items()) {
+      static const char* kKnown[] = {"setup", "scene", "constraint", "start", "goal", "orientation", "options", "description"};
+      bool known = false;
+      for (const char* n : kKnown) known = known || k == n;
+      if (!known) rd.fail(k, "", "unknown field");
+    }
+    out.setup_file = resolveQueryPath(rd, rd.string(q, "setup", ""), robots_dir);
+    if (q.contains("scene") && !q.at("scene").is_null()) {
+      const std::string s = rd.string(q, "scene", "");
+      if (!s.empty()) out.scene_file = resolveQueryPath(rd, s, robots_dir);
+    }
+    if (q.contains("constraint")) {
+      const nlohmann::json& c = q.at("constraint");
+      if (c.is_string()) {
+        out.constraint = c.get<std::string>();
+      } else if (c.is_object()) {
+        out.explicit_X_LR = rd.inlinePose(c, "constraint");
+        out.constraint = "explicit";
+      } else {
+        rd.fail("constraint", c.dump(), "must be a transform name or {\"xyz\": [..], \"rpy\": [..]}");
+      }
+    }
+    out.start = detail::parseEndpoint(rd, q, "start");
+    out.goal = detail::parseEndpoint(rd, q, "goal");
+    if (q.contains("orientation")) {
+      const nlohmann::json& o = q.at("orientation");
+      if (!o.is_object()) rd.fail("orientation", o.dump(), "must be {\"rpy\": [..], \"free_yaw\": bool}");
+      out.orientation.enabled = true;
+      out.orientation.R_WT = rd.inlinePose(o, "orientation").linear();
+      if (o.contains("free_yaw")) out.orientation.free_yaw = detail::boolean(rd, o, "free_yaw", "orientation");
+      out.sampler = SamplerMode::kCartesian;
+    }
+    if (q.contains("options")) {
+      const nlohmann::json& o = q.at("options");
+      if (!o.is_object()) rd.fail("options", o.dump(), "must be an object");
+      for (const auto& [k, v] : o.items()) {
+        const std::string f = "options." + k;
+        if (k == "seed") {
+          if (!v.is_number_integer() || v.get<long long>() < 0) rd.fail(f, v.dump(), "must be an integer >= 0");
+          out.seed = v.get<std::uint64_t>();
+        } else if (k == "time_limit") {
+          out.time_limit = rd.positive(o, k, "options");
+        } else if (k == "sampler") {
+          const std::string s = rd.string(o, k, "options");
+          if (s == "joint") out.sampler = SamplerMode::kJoint;
+          else if (s == "cartesian") out.sampler = SamplerMode::kCartesian;
+          else rd.fail(f, s, "must be \"joint\" or \"cartesian\"");
+        } else if (k == "preimages") {
+          if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 1000)
+            rd.fail(f, v.dump(), "must be an integer in [1, 1000]");
+          out.preimages = v.get<int>();
+        } else if (k == "leader") {
+          const std::string s = rd.string(o, k, "options");
+          if (s == "left") out.leader = Arm::kLeft;
+          else if (s == "right") out.leader = Arm::kRight;
+          else rd.fail(f, s, "must be \"left\" or \"right\"");
+        } else if (k == "simplify") {
+          out.simplify = detail::boolean(rd, o, k, "options");
+        } else if (k == "control_rate") {
+          out.control_rate = rd.positive(o, k, "options");
+        } else {
+          rd.fail(f, "", "unknown option");
+        }
+      }
+    }
+    if (out.orientation.enabled && out.sampler != SamplerMode::kCartesian)
+      rd.fail("options.sampler", "joint", "an orientation constraint needs the cartesian sampler");
+  } catch (const JsonFieldError& e) {
+    return e.error;
+  }
+  return out;
+}
+
+/// Loads the setup, scene and constraint of a query and checks the endpoint sizes against the setup.
+inline Expected<Problem> makeProblem(const Query& q) {
+  ProblemSpec spec;
+  spec.setup_file = q.setup_file;
+  spec.scene_file = q.scene_file;
+  spec.transform = q.constraint;
+  spec.explicit_X_LR = q.explicit_X_LR;
+  spec.leader = q.leader;
+  auto p = loadProblem(spec);
+  if (!p.ok()) return p.error();
+  const Problem& pr = p.value();
+  for (const EndpointSpec* e : {&q.start, &q.goal}) {
+    if (e->is_pose) continue;
+    const int nl = pr.setup->arm(Arm::kLeft).model->dof(), nr = pr.setup->arm(Arm::kRight).model->dof();
+    if (e->left.size() != nl)
+      return LoadError{q.file, e->field + ".left", std::to_string(e->left.size()) + " values",
+                       "needs " + std::to_string(nl) + " joint values (the left arm's dof)"};
+    if (e->right.size() != nr)
+      return LoadError{q.file, e->field + ".right", std::to_string(e->right.size()) + " values",
+                       "needs " + std::to_string(nr) + " joint values (the right arm's dof)"};
+  }
+  return p;
+}
+
+/// The endpoint of the planner for a query endpoint.
+inline Endpoint makeEndpoint(const EndpointSpec& e) {
+  return e.is_pose ? Endpoint::pose(e.X_WT) : Endpoint::configuration(e.left, e.right);
+}
+
+/// Pipeline settings of a query.
+inline PipelineSettings makeSettings(const Query& q) {
+  PipelineSettings s;
+  s.planner.seed = q.seed;
+  s.planner.time_limit = q.time_limit;
+  s.planner.sampler = q.sampler;
+  s.planner.orientation = q.orientation;
+  s.planner.max_preimages = q.preimages;
+  s.simplify = q.simplify;
+  s.control_rate = q.control_rate;
+  return s;
+}
+
+/// The descriptive export fields of a query on its problem.
+inline ExportInfo makeInfo(const Query& q, const Problem& p) {
+  ExportInfo info;
+  info.setup = p.setup->name;
+  info.scene = q.scene_file.empty() ? "" : std::filesystem::path(q.scene_file).stem().string();
+  info.constraint = q.constraint;
+  info.seed = q.seed;
+  info.query = q.file;
+  return info;
+}
+
+/// A short human-readable summary of a result.
+inline std::string summarize(const PipelineResult& r) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(1);
+  const PipelineTimes& t = r.times;
+  os << "status:        " << to_string(r.status);
+  if (!r.message.empty()) os << " (" << r.message << ")";
+  os << "\nplanner:       " << to_string(r.plan.status) << ", " << r.plan.stats.iterations << " iterations, "
+     << r.plan.stats.start_tree + r.plan.stats.goal_tree << " nodes\n";
+  os << "times [ms]:    plan " << t.plan * 1e3 << ", simplify " << t.simplify * 1e3 << ", correct " << t.correct * 1e3
+     << ", retime " << t.retime * 1e3 << ", sample " << t.sample * 1e3 << ", verify " << t.verify * 1e3 << ", total "
+     << t.total * 1e3 << "\n";
+  os.precision(3);
+  os << "path length:   " << r.raw_length << " rad raw -> " << r.length << " rad processed (" << r.shortcuts
+     << " shortcuts)\n";
+  os << "duration:      " << r.duration << " s (" << r.trajectory.size() << " samples)\n";
+  os.unsetf(std::ios::fixed);
+  os.precision(3);
+  os << "max residual:  " << r.max_residual_position << " m, " << r.max_residual_rotation << " rad\n";
+  return os.str();
+}
+
+/// Options of `duet plan`.
+struct PlanOptions {
+  std::string out_dir = "out";
+  bool view = false;
+  std::string viewer_template;  ///< path of the viewer template ("" = not available)
+  bool quiet = false;
+};
+
+/// `duet plan`: parses, plans, writes trajectory.csv/json (and .html with view) and prints a summary to `out`
+/// (errors to `err`). Returns the exit code.
+inline int runPlan(const std::string& query_file, const PlanOptions& opt, const std::string& robots_dir,
+                   std::ostream& out, std::ostream& err) {
+  auto q = parseQuery(query_file, robots_dir);
+  if (!q.ok()) {
+    err << "duet: bad query: " << q.error().describe() << "\n";
+    return kExitBadInput;
+  }
+  auto p = makeProblem(q.value());
+  if (!p.ok()) {
+    err << "duet: bad query: " << p.error().describe() << "\n";
+    return kExitBadInput;
+  }
+  const Query& query = q.value();
+  const Problem& problem = p.value();
+  Pipeline pipe(problem, makeSettings(query));
+  const PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
+  if (r.status == PipelineStatus::kPlanningFailed && r.plan.status == PlanStatus::kInvalidInput) {
+    err << "duet: bad query: " << query_file << ": " << r.plan.message << "\n";
+    return kExitBadInput;
+  }
+  const ExportInfo info = makeInfo(query, problem);
+  out << "query:         " << query_file << " (" << info.setup << ", " << (info.scene.empty() ? "no scene" : info.scene)
+      << ", " << info.constraint << ", leader " << to_string(problem.system->leader()) << ", seed " << query.seed
+      << ")\n";
+  out << summarize(r);
+  std::string error;
+  const std::filesystem::path dir(opt.out_dir);
+  if (r.trajectory.size() > 0) {
+    if (!writeTextFile((dir / "trajectory.csv").string(), trajectoryCsv(*problem.system, r.trajectory), error) ||
+        !writeTextFile((dir / "trajectory.json").string(), trajectoryJson(problem, r, info).dump(1), error)) {
+      err << "duet: " << error << "\n";
+      return kExitBadInput;
+    }
+    out << "wrote:         " << (dir / "trajectory.csv").string() << ", " << (dir / "trajectory.json").string() << "\n";
+    if (opt.view) {
+      std::ifstream in(opt.viewer_template, std::ios::binary);
+      if (opt.viewer_template.empty() || !in) {
+        err << "duet: --view: the viewer template is not available ('" << opt.viewer_template
+            << "'; build the duet_viewer target)\n";
+      } else {
+        std::stringstream ss;
+        ss << in.rdbuf();
+        const std::string page = fillViewerTemplate(ss.str(), viewerData(problem, r, info));
+        if (page.empty()) {
+          err << "duet: the viewer template has no data placeholder\n";
+        } else if (!writeTextFile((dir / "trajectory.html").string(), page, error)) {
+          err << "duet: " << error << "\n";
+        } else {
+          out << "viewer:        " << (dir / "trajectory.html").string() << "\n";
+        }
+      }
+    }
+  }
+  return r.status == PipelineStatus::kVerified ? kExitOk : kExitFailure;
+}
+
+}  // namespace duet::cli
