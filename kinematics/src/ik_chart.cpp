@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "duet/kinematics/ik_iiwa.hpp"
+
 namespace duet {
 
 const char* to_string(FollowerMode m) {
@@ -44,7 +46,7 @@ FollowerChart::FollowerChart(const BimanualSetup& setup, Arm leader, const Eigen
   X_WB_L_ = L.X_WB;
   X_EeT_L_ = L.X_EeT;
   if (mode_ == FollowerMode::kDlsWarm) follower_dls_ = std::make_shared<const DlsIkSolver>(F.model, dls);
-  follower_iiwa_ = nullptr;
+  follower_iiwa_ = dynamic_cast<const IiwaIkSolver*>(follower_ik_.get());
 }
 
 FollowerChart::FollowerChart(const BimanualSetup& setup, Arm leader, const Eigen::Isometry3d& X_LR, FollowerMode mode,
@@ -69,11 +71,8 @@ IkStatus FollowerChart::follower(const Eigen::Ref<const VectorX>& q_L, const Eig
 }
 
 IkStatus FollowerChart::followerAt(const Eigen::Ref<const VectorX>& q_L, double psi, int branch, VectorX& q_F) const {
-  (void)psi;
-  (void)branch;
-  (void)q_F;
   if (!follower_iiwa_ || q_L.size() != leader_model_->dof() || !q_L.allFinite()) return IkStatus::kInvalidInput;
-  return IkStatus::kInvalidInput;
+  return follower_iiwa_->solve(followerTarget(q_L), psi, branch, q_F);
 }
 
 IkStatus FollowerChart::leaderPreimages(const Eigen::Isometry3d& X_WT, int n, IkWorkspace& ws, IkSolutions& out) const {

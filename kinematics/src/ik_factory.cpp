@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/ik_ur5.hpp"
 
 namespace duet {
@@ -18,6 +19,7 @@ std::unique_ptr<IkSolver> makeIkSolver(std::shared_ptr<const RobotModel> model, 
   if (!model) throw std::invalid_argument("makeIkSolver: null model");
   if (settings.method == IkMethod::kAuto) {
     if (Ur5IkSolver::matches(*model)) return std::make_unique<Ur5IkSolver>(std::move(model));
+    if (IiwaIkSolver::matches(*model)) return std::make_unique<IiwaIkSolver>(std::move(model), settings.iiwa_psi_samples);
   }
   return std::make_unique<DlsIkSolver>(std::move(model), settings.dls);
 }

@@ -8,6 +8,7 @@
 #include "alloc_counter.hpp"
 #include "duet/kinematics/constraint.hpp"
 #include "duet/kinematics/ik_chart.hpp"
+#include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/lie.hpp"
 #include "test_paths.hpp"
 
@@ -89,6 +90,7 @@ TEST_CASE("the follower chart puts the pair on the constraint manifold along lea
           const FollowerChart chart(s, leader, t.X_LR, mode);
           int steps_ok = 0;
           int steps = 0;
+          int jumps = 0;
           for (std::size_t n = 0; n < starts.size(); ++n) {
             VectorX qL = starts[n].first;
             VectorX qF = starts[n].second;
@@ -108,18 +110,22 @@ TEST_CASE("the follower chart puts the pair on the constraint manifold along lea
               // Continuity away from follower singularities (near them a small leader step may legitimately force a
               // large follower motion: the discontinuities of the paper); never a 2 pi jump.
               // First order: |dq_F| <= |d xi_F| / sigma_min(J_F) for the minimum-norm motion; allow a factor 3 for
-              // other redundancy resolutions and the curvature of a 0.01 rad step.
+              // other redundancy resolutions and the curvature of a 0.01 rad step. The analytic UR5 solve returns the
+              // branch nearest the seed, which switches branch (a jump) when the seed's branch leaves the workspace or
+              // the limits: counted, not failed; DLS continuation never switches.
               const double jump = (qF_next - qF).norm();
-              CHECK(jump < M_PI);
               const double dxi = se3Log(chart.followerTarget(qL).inverse() * chart.followerTarget(qL_next)).norm();
               const double sigma = smallestSingularValue(*s.arm(chart.follower()).model, qF);
-              if (sigma >= 0.05) CHECK(jump <= 3.0 * dxi / sigma + 1e-3);
+              const bool continuous = jump < 1.0 && (sigma < 0.05 || jump <= 3.0 * dxi / sigma + 1e-3);
+              if (!continuous) ++jumps;
+              if (mode == FollowerMode::kDlsWarm) CHECK(continuous);
               qL = qL_next;
               qF = qF_next;
             }
           }
-          INFO("mode " << to_string(mode) << " steps " << steps_ok << "/" << steps);
+          INFO("mode " << to_string(mode) << " steps " << steps_ok << "/" << steps << " jumps " << jumps);
           CHECK(steps_ok >= steps * 8 / 10);
+          CHECK(jumps <= steps_ok / 20);
         }
       }
     }
@@ -191,4 +197,33 @@ TEST_CASE("a chart evaluation makes no heap allocation after warm-up") {
       CHECK(allocations == 0);
     }
   }
+}
+
+TEST_CASE("with an iiwa follower the chart at the follower's own psi and branch returns the follower") {
+  const BimanualSetup s = load("setups/dual_iiwa14_shelves.json");
+  for (Arm leader : {Arm::kLeft, Arm::kRight}) {
+    const FollowerChart chart(s, leader, s.transforms.front().X_LR);
+    const auto* iiwa = dynamic_cast<const IiwaIkSolver*>(&chart.followerSolver());
+    REQUIRE(iiwa != nullptr);
+    std::mt19937_64 rng(2005);
+    IkWorkspace ws(2005);
+    int checked = 0;
+    for (int n = 0; n < 200 && checked < 10; ++n) {
+      VectorX qL;
+      VectorX qF;
+      if (!validState(s, chart, rng, ws, qL, qF)) continue;
+      if (std::abs(qF[1]) < 0.01 || std::abs(qF[3]) < 0.01 || std::abs(qF[5]) < 0.01) continue;
+      ++checked;
+      const PsiBranch pb = iiwa->psiAndBranchOf(qF);
+      VectorX out;
+      REQUIRE(chart.followerAt(qL, pb.psi, pb.branch, out) == IkStatus::kSolved);
+      CHECK((out - qF).cwiseAbs().maxCoeff() <= 1e-7);
+      CHECK(residual(s, leader, qL, out, s.transforms.front().X_LR) <= 1e-10);
+    }
+    CHECK(checked >= 5);
+  }
+  const BimanualSetup u = load("setups/dual_ur5.json");
+  const FollowerChart ur(u, Arm::kLeft, u.transforms.front().X_LR);
+  VectorX out;
+  CHECK(ur.followerAt(VectorX::Zero(6), 0.0, 0, out) == IkStatus::kInvalidInput);
 }

@@ -1,0 +1,294 @@
+#include "duet/kinematics/ik_iiwa.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "duet/kinematics/lie.hpp"
+
+namespace duet {
+
+namespace {
+
+// Relative slack of the elbow reachability condition; wider when the model deviates from the ideal geometry.
+constexpr double kReachSlack = 1e-12;
+constexpr double kReachSlackPolished = 1e-7;
+// Horizontal shoulder-wrist distance (m) below which the reference plane is undefined (t1 = 0 is used).
+constexpr double kVerticalWrist = 1e-12;
+constexpr double kMatchTolerance = 1e-7;
+constexpr double kPolishAbove = 1e-13;
+constexpr int kPolishEvaluations = 40;
+constexpr double kAnalyticTolerance = 1e-10;
+constexpr double kSameSolution = 1e-9;
+constexpr double kAlpha[7] = {-M_PI / 2, M_PI / 2, M_PI / 2, -M_PI / 2, -M_PI / 2, M_PI / 2, 0.0};
+
+Eigen::Isometry3d dhFk(const IiwaDh& dh, const Eigen::Ref<const VectorX>& q) {
+  const double d[7] = {dh.d_bs, 0.0, dh.d_se, 0.0, dh.d_ew, 0.0, dh.d_wf};
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < 7; ++i) {
+    const double ct = std::cos(q[i]);
+    const double st = std::sin(q[i]);
+    const double ca = std::cos(kAlpha[i]);
+    const double sa = std::sin(kAlpha[i]);
+    Eigen::Isometry3d A;
+    A.matrix() << ct, -st * ca, st * sa, 0.0, st, ct * ca, -ct * sa, 0.0, 0.0, sa, ca, d[i], 0.0, 0.0, 0.0, 1.0;
+    T = T * A;
+  }
+  return T;
+}
+
+inline Eigen::Matrix3d rotZ(double a) {
+  const double c = std::cos(a);
+  const double s = std::sin(a);
+  Eigen::Matrix3d R;
+  R << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0;
+  return R;
+}
+inline Eigen::Matrix3d rotY(double a) {
+  const double c = std::cos(a);
+  const double s = std::sin(a);
+  Eigen::Matrix3d R;
+  R << c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c;
+  return R;
+}
+
+inline double clampUnit(double x) { return std::min(1.0, std::max(-1.0, x)); }
+
+// Z-Y-Z angles (a, b, c) of R = Rz(a) Ry(b) Rz(c) with sign(b) = sign; c absorbs the round-off of a (exact
+// recomposition even at b = 0).
+inline void zyz(const Eigen::Matrix3d& R, double sign, double& a, double& b, double& c) {
+  b = std::atan2(sign * std::hypot(R(0, 2), R(1, 2)), R(2, 2));
+  a = std::atan2(sign * R(1, 2), sign * R(0, 2));
+  const double ca = std::cos(a);
+  const double sa = std::sin(a);
+  // N = Rz(-a) R, M = Ry(-b) N = Rz(c): c = atan2(M(1,0), M(0,0)).
+  const double n00 = ca * R(0, 0) + sa * R(1, 0);
+  const double n10 = -sa * R(0, 0) + ca * R(1, 0);
+  const double m00 = std::cos(b) * n00 - std::sin(b) * R(2, 0);
+  c = std::atan2(n10, m00);
+}
+
+// Reference shoulder rotation R_S0 = Rz(t1) Ry(t2) for the shoulder-wrist vector x and elbow angle t4.
+inline Eigen::Matrix3d referenceShoulder(const IiwaDh& dh, const Eigen::Vector3d& x, double t4) {
+  const double rho = std::hypot(x.x(), x.y());
+  const double t1 = rho < kVerticalWrist ? 0.0 : std::atan2(x.y(), x.x());
+  const double vx = -dh.d_ew * std::sin(t4);
+  const double vz = dh.d_se + dh.d_ew * std::cos(t4);
+  const double t2 = std::atan2(rho, x.z()) - std::atan2(vx, vz);
+  return rotZ(t1) * rotY(t2);
+}
+
+}  // namespace
+
+bool IiwaIkSolver::matches(const RobotModel& model, const IiwaDh& dh, Eigen::Isometry3d* C_out, double* deviation_out) {
+  if (model.dof() != 7) return false;
+  for (const auto& j : model.joints())
+    if (j.type == JointType::kPrismatic) return false;
+  const double test_q[5][7] = {{0.3, -1.2, 1.5, -0.8, 1.1, -0.4, 0.9},
+                               {-2.1, 0.7, -0.4, 1.9, -1.6, 2.0, -2.5},
+                               {1.0, 2.0, -2.5, 0.5, 0.2, -1.9, 0.1},
+                               {-0.5, -1.8, 0.9, -2.0, 2.7, 0.8, 3.0},
+                               {2.6, 1.4, 2.2, 1.3, -0.9, -1.4, -1.1}};
+  const VectorX zero = VectorX::Zero(7);
+  const Eigen::Isometry3d C = dhFk(dh, zero).inverse() * model.forwardKinematics(zero);
+  double deviation = 0.0;
+  for (const auto& tq : test_q) {
+    const VectorX q = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(tq);
+    const Eigen::Isometry3d D = dhFk(dh, q) * C;
+    deviation = std::max(deviation, (D.matrix() - model.forwardKinematics(q).matrix()).cwiseAbs().maxCoeff());
+  }
+  if (!(deviation <= kMatchTolerance)) return false;
+  if (C_out) *C_out = C;
+  if (deviation_out) *deviation_out = deviation;
+  return true;
+}
+
+IiwaIkSolver::IiwaIkSolver(std::shared_ptr<const RobotModel> model, int psi_samples, const IiwaDh& dh)
+    : model_(std::move(model)), dh_(dh), psi_samples_(psi_samples) {
+  if (!model_) throw std::invalid_argument("IiwaIkSolver: null model");
+  if (psi_samples_ < 1) throw std::invalid_argument("IiwaIkSolver: psi_samples must be >= 1");
+  double deviation = 0.0;
+  if (!matches(*model_, dh_, &C_, &deviation))
+    throw std::invalid_argument("IiwaIkSolver: model '" + model_->name() + "' does not have iiwa14 kinematics");
+  C_inv_ = C_.inverse();
+  if (deviation > kPolishAbove) {
+    DlsSettings polish;
+    polish.damping_min = 1e-10;
+    polish_ = std::make_unique<const DlsIkSolver>(model_, polish);
+  }
+}
+
+Eigen::Isometry3d IiwaIkSolver::analyticFk(const Eigen::Ref<const VectorX>& q) const { return dhFk(dh_, q) * C_; }
+
+void IiwaIkSolver::prepare(const Eigen::Isometry3d& X_BT, Prepared& p) const {
+  const Eigen::Isometry3d T07 = X_BT * C_inv_;
+  p.R07 = T07.linear();
+  const Eigen::Vector3d x =
+      T07.translation() - dh_.d_wf * p.R07.col(2) - Eigen::Vector3d(0.0, 0.0, dh_.d_bs);  // shoulder -> wrist
+  const double L2 = x.squaredNorm();
+  const double L = std::sqrt(L2);
+  p.c4 = (L2 - dh_.d_se * dh_.d_se - dh_.d_ew * dh_.d_ew) / (2.0 * dh_.d_se * dh_.d_ew);
+  const double slack = polish_ ? kReachSlackPolished : kReachSlack;
+  p.reachable = std::abs(p.c4) <= 1.0 + slack && L > 0.0;
+  if (!p.reachable) return;
+  p.u = x / L;
+  const double t4 = std::acos(clampUnit(p.c4));
+  p.t4[0] = t4;
+  p.t4[1] = -t4;
+  p.R0[0] = referenceShoulder(dh_, x, t4);
+  p.R0[1] = referenceShoulder(dh_, x, -t4);
+}
+
+void IiwaIkSolver::solveBranches(const Prepared& p, double psi, double (*q)[7]) const {
+  const Eigen::Matrix3d Rpsi = Eigen::AngleAxisd(psi, p.u).toRotationMatrix();
+  for (int g4 = 0; g4 < 2; ++g4) {
+    const Eigen::Matrix3d RS = Rpsi * p.R0[g4];
+    const double t4 = p.t4[g4];
+    // R_W = Rz5 Ry6 Rz7 = (R_S Ry(-t4))^T R07 = Ry(t4) R_S^T R07.
+    const Eigen::Matrix3d RW = rotY(t4) * (RS.transpose() * p.R07);
+    double sh[2][3];
+    double wr[2][3];
+    for (int g = 0; g < 2; ++g) {
+      const double sign = g == 0 ? 1.0 : -1.0;
+      zyz(RS, sign, sh[g][0], sh[g][1], sh[g][2]);
+      zyz(RW, sign, wr[g][0], wr[g][1], wr[g][2]);
+    }
+    for (int g2 = 0; g2 < 2; ++g2) {
+      for (int g6 = 0; g6 < 2; ++g6) {
+        double* qb = q[g2 * kGc2Bit + g4 * kGc4Bit + g6 * kGc6Bit];
+        qb[0] = sh[g2][0];
+        qb[1] = sh[g2][1];
+        qb[2] = sh[g2][2];
+        qb[3] = t4;
+        qb[4] = wr[g6][0];
+        qb[5] = wr[g6][1];
+        qb[6] = wr[g6][2];
+      }
+    }
+  }
+}
+
+IkStatus IiwaIkSolver::finish(const Eigen::Isometry3d& X_BT, VectorX& q) const {
+  if (!model_->withinLimits(q, 0.0)) return IkStatus::kJointLimits;
+  if (!polish_) return IkStatus::kSolved;
+  if (polish_->polish(X_BT, q, kPolishEvaluations) == IkStatus::kSolved) return IkStatus::kSolved;
+  const Eigen::Isometry3d X = model_->forwardKinematics(q);
+  const double dp = (X.translation() - X_BT.translation()).norm();
+  const double dr = so3Log(X.linear().transpose() * X_BT.linear()).norm();
+  return dp <= kAnalyticTolerance && dr <= kAnalyticTolerance ? IkStatus::kSolved : IkStatus::kNotConverged;
+}
+
+IkStatus IiwaIkSolver::solve(const Eigen::Isometry3d& X_BT, double psi, int branch, VectorX& q_out) const {
+  if (branch < 0 || branch >= kNumBranches || !std::isfinite(psi) || !isValidTarget(X_BT)) return IkStatus::kInvalidInput;
+  Prepared p;
+  prepare(X_BT, p);
+  if (!p.reachable) return IkStatus::kUnreachable;
+  double q[kNumBranches][7];
+  solveBranches(p, psi, q);
+  q_out = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(q[branch]);
+  return finish(X_BT, q_out);
+}
+
+IkStatus IiwaIkSolver::solveAllBranches(const Eigen::Isometry3d& X_BT, double psi, IkSolutions& out) const {
+  out.clear();
+  if (!std::isfinite(psi) || !isValidTarget(X_BT)) return IkStatus::kInvalidInput;
+  Prepared p;
+  prepare(X_BT, p);
+  if (!p.reachable) return IkStatus::kUnreachable;
+  double q[kNumBranches][7];
+  solveBranches(p, psi, q);
+  VectorX cand(7);
+  IkStatus worst = IkStatus::kJointLimits;
+  for (int b = 0; b < kNumBranches && !out.full(); ++b) {
+    cand = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(q[b]);
+    const IkStatus st = finish(X_BT, cand);
+    if (st != IkStatus::kSolved) {
+      if (st == IkStatus::kNotConverged) worst = st;
+      continue;
+    }
+    bool duplicate = false;
+    for (int k = 0; k < out.size && !duplicate; ++k)
+      duplicate = (out.q[static_cast<std::size_t>(k)] - cand).cwiseAbs().maxCoeff() < kSameSolution;
+    if (!duplicate) out.push(cand, b, psi);
+  }
+  return out.size > 0 ? IkStatus::kSolved : worst;
+}
+
+PsiBranch IiwaIkSolver::psiAndBranchOf(const Eigen::Ref<const VectorX>& q) const {
+  PsiBranch r;
+  if (q.size() != 7 || !q.allFinite()) return r;
+  const Eigen::Matrix3d RS = rotZ(q[0]) * rotY(q[1]) * rotZ(q[2]);
+  const Eigen::Vector3d v(-dh_.d_ew * std::sin(q[3]), 0.0, dh_.d_se + dh_.d_ew * std::cos(q[3]));
+  const Eigen::Vector3d x = RS * v;
+  const Eigen::Vector3d u = x.normalized();
+  const Eigen::Matrix3d Rpsi = RS * referenceShoulder(dh_, x, q[3]).transpose();
+  const Eigen::Vector3d axis(Rpsi(2, 1) - Rpsi(1, 2), Rpsi(0, 2) - Rpsi(2, 0), Rpsi(1, 0) - Rpsi(0, 1));
+  r.psi = wrapToPi(std::atan2(0.5 * u.dot(axis), 0.5 * (Rpsi.trace() - 1.0)));
+  r.branch = (q[1] < 0.0 ? kGc2Bit : 0) | (q[3] < 0.0 ? kGc4Bit : 0) | (q[5] < 0.0 ? kGc6Bit : 0);
+  return r;
+}
+
+std::vector<PsiInterval> IiwaIkSolver::reachablePsiIntervals(const Eigen::Isometry3d& X_BT, int branch,
+                                                             int samples) const {
+  std::vector<PsiInterval> out;
+  if (samples < 1 || branch < 0 || branch >= kNumBranches || !isValidTarget(X_BT)) return out;
+  Prepared p;
+  prepare(X_BT, p);
+  if (!p.reachable) return out;
+  double q[kNumBranches][7];
+  VectorX cand(7);
+  bool open = false;
+  for (int k = 0; k < samples; ++k) {
+    const double psi = -M_PI + 2.0 * M_PI * static_cast<double>(k) / static_cast<double>(samples);
+    solveBranches(p, psi, q);
+    cand = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(q[branch]);
+    const bool ok = model_->withinLimits(cand, 0.0);
+    if (ok && !open) out.push_back({psi, psi});
+    if (ok) out.back().hi = psi;
+    open = ok;
+  }
+  return out;
+}
+
+IkStatus IiwaIkSolver::solve(const Eigen::Isometry3d& X_BT, const Eigen::Ref<const VectorX>& seed, IkWorkspace& ws,
+                             VectorX& q_out) const {
+  ws.iterations = 0;
+  ws.restarts = 0;
+  if (seed.size() != 7 || !seed.allFinite()) return IkStatus::kInvalidInput;
+  const PsiBranch pb = psiAndBranchOf(seed);
+  return solve(X_BT, pb.psi, pb.branch, q_out);
+}
+
+IkStatus IiwaIkSolver::solveAll(const Eigen::Isometry3d& X_BT, IkWorkspace& ws, IkSolutions& out) const {
+  ws.iterations = 0;
+  ws.restarts = 0;
+  out.clear();
+  if (!isValidTarget(X_BT)) return IkStatus::kInvalidInput;
+  Prepared p;
+  prepare(X_BT, p);
+  if (!p.reachable) return IkStatus::kUnreachable;
+  double q[kNumBranches][7];
+  VectorX cand(7);
+  IkStatus worst = IkStatus::kJointLimits;
+  // A smaller limit gets a coarser grid over the whole circle (8 branches per psi), not the first few psi.
+  const int n_psi = std::max(1, std::min(psi_samples_, (std::min(out.limit, kMaxIkSolutions) + kNumBranches - 1) / kNumBranches));
+  for (int k = 0; k < n_psi && !out.full(); ++k) {
+    const double psi = -M_PI + 2.0 * M_PI * static_cast<double>(k) / static_cast<double>(n_psi);
+    solveBranches(p, psi, q);
+    for (int b = 0; b < kNumBranches && !out.full(); ++b) {
+      cand = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(q[b]);
+      const IkStatus st = finish(X_BT, cand);
+      if (st != IkStatus::kSolved) {
+        if (st == IkStatus::kNotConverged) worst = st;
+        continue;
+      }
+      bool duplicate = false;
+      for (int j = 0; j < out.size && !duplicate; ++j)
+        duplicate = (out.q[static_cast<std::size_t>(j)] - cand).cwiseAbs().maxCoeff() < kSameSolution;
+      if (!duplicate) out.push(cand, b, psi);
+    }
+  }
+  return out.size > 0 ? IkStatus::kSolved : worst;
+}
+
+}  // namespace duet
