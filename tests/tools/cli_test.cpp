@@ -109,8 +109,8 @@ TEST_CASE("query paths starting with robots/ resolve against the robots director
   REQUIRE(q.ok());
   CHECK(std::filesystem::exists(q.value().setup_file));
   CHECK(std::filesystem::exists(q.value().scene_file));
-  CHECK(q.value().orientation.enabled);
-  CHECK(q.value().sampler == SamplerMode::kCartesian);
+  CHECK(q.value().start.is_pose);
+  CHECK(q.value().constraint == "T2");
 }
 
 TEST_CASE("duet plan of an iiwa query writes a verified trajectory whose CSV and JSON agree") {

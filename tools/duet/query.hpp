@@ -177,7 +177,7 @@ inline Expected<Problem> makeProblem(const Query& q) {
   if (!p.ok()) return p.error();
   const Problem& pr = p.value();
   for (const EndpointSpec* e : {&q.start, &q.goal}) {
-    if (e->is_pose) continue;
+    if (e->is_pose || e->field.empty()) continue;  // pose, or not set (queries built in code)
     const int nl = pr.setup->arm(Arm::kLeft).model->dof(), nr = pr.setup->arm(Arm::kRight).model->dof();
     if (e->left.size() != nl)
       return LoadError{q.file, e->field + ".left", std::to_string(e->left.size()) + " values",
