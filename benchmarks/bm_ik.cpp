@@ -10,6 +10,8 @@
 //                                    leader path with 0.01 rad steps).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -17,8 +19,10 @@
 #include <vector>
 
 #include "duet/kinematics/ik_chart.hpp"
+#include "duet/kinematics/setup.hpp"
 #include "duet/kinematics/ik_dls.hpp"
 #include "duet/kinematics/ik_factory.hpp"
+#include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/ik_ur5.hpp"
 
 namespace {
@@ -159,8 +163,100 @@ void bmAnalyticNearestUr5(benchmark::State& state) {
   }
 }
 
+void bmAnalyticIiwa(benchmark::State& state, bool nearest) {
+  const auto model = loadRobot(kRobots[1]);
+  const duet::IiwaIkSolver solver(model);
+  std::vector<Eigen::Isometry3d> targets;
+  std::vector<duet::VectorX> seeds;
+  std::vector<double> psis;
+  for (const auto& q : configs(*model, 1024, 0.1)) {
+    targets.push_back(model->forwardKinematics(q));
+    duet::VectorX s = q;
+    for (int i = 0; i < s.size(); ++i) s[i] += (i % 2 ? 0.01 : -0.01);
+    seeds.push_back(s);
+    psis.push_back(solver.psiAndBranchOf(q).psi);
+  }
+  duet::IkSolutions sols;
+  duet::IkWorkspace ws(1);
+  duet::VectorX q;
+  std::size_t k = 0;
+  long n_solutions = 0;
+  long n = 0;
+  for (auto _ : state) {
+    if (nearest) {
+      n_solutions += solver.solve(targets[k], seeds[k], ws, q) == duet::IkStatus::kSolved;
+      benchmark::DoNotOptimize(q.data());
+    } else {
+      (void)solver.solveAllBranches(targets[k], psis[k], sols);
+      benchmark::DoNotOptimize(sols.q[0].data());
+      n_solutions += sols.size;
+    }
+    ++n;
+    k = (k + 1) % targets.size();
+  }
+  state.counters[nearest ? "success_rate" : "mean_solutions"] = n ? double(n_solutions) / double(n) : 0.0;
+}
+
+// One chart evaluation: the follower for leader q_L seeded with the follower state of the previous leader
+// configuration on a 0.01 rad step. Counters: success_rate, mean_jump and max_jump (inf-norm follower change, rad).
+void bmChart(benchmark::State& state, const char* setup_file, duet::FollowerMode mode) {
+  auto loaded = duet::loadBimanualSetup(std::string(DUET_ROBOTS_DIR) + "/setups/" + setup_file);
+  if (!loaded.ok()) throw std::runtime_error(loaded.error().describe());
+  const duet::BimanualSetup setup = std::move(loaded).value();
+  const duet::FollowerChart chart(setup, setup.default_leader, setup.transforms.front().X_LR, mode);
+  const duet::ArmSetup& L = setup.arm(chart.leader());
+  const duet::ArmSetup& F = setup.arm(chart.follower());
+  duet::DlsSettings quick;
+  quick.cold_restarts = 8;
+  const duet::DlsIkSolver leader_dls(L.model, quick);
+  const duet::DlsIkSolver follower_dls(F.model);
+  std::mt19937_64 rng(21);
+  duet::IkWorkspace ws(21);
+  std::vector<duet::VectorX> leaders;
+  std::vector<duet::VectorX> seeds;
+  const auto fq = configs(*F.model, 4096, 0.2);
+  for (std::size_t i = 0; i < fq.size() && leaders.size() < 256; ++i) {
+    const Eigen::Isometry3d X_WL = F.toolPose(fq[i]) * chart.leaderToFollowerTool().inverse();
+    duet::VectorX qL;
+    if (leader_dls.solveCold(L.X_WB.inverse() * X_WL * L.X_EeT.inverse(), ws, qL) != duet::IkStatus::kSolved) continue;
+    duet::VectorX dir(qL.size());
+    for (int j = 0; j < dir.size(); ++j) dir[j] = std::uniform_real_distribution<double>(-0.01, 0.01)(rng);
+    leaders.push_back(qL + dir);
+    seeds.push_back(fq[i]);
+  }
+  if (leaders.empty()) throw std::runtime_error("no chart states");
+  duet::VectorX qF;
+  std::size_t k = 0;
+  long ok = 0;
+  long n = 0;
+  double jump_sum = 0.0;
+  double jump_max = 0.0;
+  for (auto _ : state) {
+    const duet::IkStatus st = chart.follower(leaders[k], seeds[k], ws, qF);
+    benchmark::DoNotOptimize(qF.data());
+    if (st == duet::IkStatus::kSolved) {
+      ++ok;
+      const double jump = (qF - seeds[k]).cwiseAbs().maxCoeff();
+      jump_sum += jump;
+      jump_max = std::max(jump_max, jump);
+    }
+    ++n;
+    k = (k + 1) % leaders.size();
+  }
+  state.counters["success_rate"] = n ? double(ok) / double(n) : 0.0;
+  state.counters["mean_jump"] = ok ? jump_sum / double(ok) : 0.0;
+  state.counters["max_jump"] = jump_max;
+}
+
 }  // namespace
 
+BENCHMARK_CAPTURE(bmAnalyticIiwa, all, false)->Name("BM_IkAnalytic/iiwa14");
+BENCHMARK_CAPTURE(bmAnalyticIiwa, nearest, true)->Name("BM_IkAnalyticNearest/iiwa14");
+BENCHMARK_CAPTURE(bmChart, ur5_solver, "dual_ur5.json", duet::FollowerMode::kSolver)->Name("BM_ChartFollower/dual_ur5/solver");
+BENCHMARK_CAPTURE(bmChart, ur5_dls, "dual_ur5.json", duet::FollowerMode::kDlsWarm)->Name("BM_ChartFollower/dual_ur5/dls_warm");
+BENCHMARK_CAPTURE(bmChart, iiwa_solver, "dual_iiwa14_shelves.json", duet::FollowerMode::kSolver)->Name("BM_ChartFollower/dual_iiwa14/solver");
+BENCHMARK_CAPTURE(bmChart, iiwa_dls, "dual_iiwa14_shelves.json", duet::FollowerMode::kDlsWarm)->Name("BM_ChartFollower/dual_iiwa14/dls_warm");
+BENCHMARK_CAPTURE(bmChart, gen3_dls, "dual_gen3.json", duet::FollowerMode::kSolver)->Name("BM_ChartFollower/dual_gen3/solver");
 BENCHMARK(bmAnalyticUr5)->Name("BM_IkAnalytic/ur5");
 BENCHMARK(bmAnalyticRawUr5)->Name("BM_IkAnalyticRaw/ur5");
 BENCHMARK(bmAnalyticNearestUr5)->Name("BM_IkAnalyticNearest/ur5");
