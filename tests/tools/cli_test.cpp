@@ -178,9 +178,9 @@ TEST_CASE("exports list joints left then right whichever arm leads") {
     spec.setup_file = test::robotsPath("setups/dual_gen3.json");
     spec.transform = "T2";
     spec.leader = leader;
-    spec.system.reachability_samples = 0;
+    spec.scene_file = test::robotsPath("scenes/gen3_none.json");
     const auto p = loadProblem(spec);
-    REQUIRE(p.ok());
+    if (!p.ok()) FAIL(p.error().describe());
     const BimanualSystem& sys = *p.value().system;
     const auto names = leftRightJointNames(sys);
     const auto order = leftRightOrder(sys);
