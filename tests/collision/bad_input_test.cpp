@@ -93,7 +93,9 @@ TEST_CASE("a scene mesh obstacle loads as its convex hull", "[collision]") {
   REQUIRE(setup.ok());
   BimanualSetup su = std::move(setup).value();
   su.allowed_collisions.clear();  // the setup's pairs name scene/table, absent here
-  auto w = CollisionWorld::create(su, s.value());
+  CollisionWorldOptions no_ordering;
+  no_ordering.ordering_samples = 0;
+  auto w = CollisionWorld::create(su, s.value(), no_ordering);
   REQUIRE(w.ok());
   CHECK(w.value().bodyIndex("scene/cube") >= 0);
   CHECK(w.value().shapes().back().kind == CollisionShape::Kind::kHull);

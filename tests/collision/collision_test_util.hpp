@@ -12,6 +12,14 @@
 
 namespace duet::test {
 
+/// Unoptimized (assert-enabled) builds run the randomized tests on fewer states: the FCL reference and the
+/// build-time pair ordering are ~50x slower there. Release runs the full counts.
+#ifdef NDEBUG
+inline constexpr int kTestScale = 1;
+#else
+inline constexpr int kTestScale = 8;
+#endif
+
 struct WorldFixture {
   BimanualSetup setup;
   Scene scene;
@@ -27,7 +35,9 @@ inline WorldFixture loadWorld(const std::string& setup_name, const std::string& 
   auto sc = loadScene(robotsPath("scenes/" + scene_name + ".json"));
   if (!sc.ok()) FAIL(sc.error().describe());
   f.scene = std::move(sc).value();
-  auto w = CollisionWorld::create(f.setup, f.scene, options);
+  CollisionWorldOptions o = options;
+  o.ordering_samples /= kTestScale;  // the order changes no result, only speed
+  auto w = CollisionWorld::create(f.setup, f.scene, o);
   if (!w.ok()) FAIL(w.error().describe());
   f.world = std::make_unique<CollisionWorld>(std::move(w).value());
   return f;

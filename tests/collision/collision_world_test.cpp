@@ -61,10 +61,11 @@ TEST_CASE("the world agrees with a brute-force all-pairs FCL check on seeded ran
     CollisionContext ctx(world);
     CollisionReport report;
     const std::uint64_t seed = 1000 + static_cast<std::uint64_t>(c.states);
+    const int states = c.states / duet::test::kTestScale;
     std::mt19937_64 rng(seed);
     int collisions = 0;
     int mismatches = 0;
-    for (int s = 0; s < c.states; ++s) {
+    for (int s = 0; s < states; ++s) {
       const VectorX ql = randomConfiguration(*f.setup.arms[0].model, rng);
       const VectorX qr = randomConfiguration(*f.setup.arms[1].model, rng);
       const auto expected = reference.collidingBodies(ql, qr);
@@ -90,11 +91,11 @@ TEST_CASE("the world agrees with a brute-force all-pairs FCL check on seeded ran
         }
       }
     }
-    INFO(c.setup << "/" << c.scene << ": " << collisions << " of " << c.states << " states collide");
+    INFO(c.setup << "/" << c.scene << ": " << collisions << " of " << states << " states collide");
     CHECK(mismatches == 0);
     // Both outcomes must be represented for the comparison to mean something.
-    CHECK(collisions > c.states / 20);
-    CHECK(collisions < c.states * 19 / 20);
+    CHECK(collisions > states / 20);
+    CHECK(collisions < states * 19 / 20);
   }
 }
 
@@ -157,7 +158,7 @@ TEST_CASE("two threads sharing one world give the same results as one thread", "
   const CollisionWorld& world = *f.world;
   std::mt19937_64 rng(42);
   std::vector<std::pair<VectorX, VectorX>> states;
-  for (int i = 0; i < 2000; ++i)
+  for (int i = 0; i < 2000 / duet::test::kTestScale; ++i)
     states.emplace_back(randomConfiguration(*f.setup.arms[0].model, rng), randomConfiguration(*f.setup.arms[1].model, rng));
   auto run = [&](std::vector<int>& out) {
     CollisionContext ctx(world);
@@ -176,7 +177,7 @@ TEST_CASE("two threads sharing one world give the same results as one thread", "
   b.join();
   CHECK(t1 == serial);
   CHECK(t2 == serial);
-  CHECK(std::count(serial.begin(), serial.end(), 0) > 100);
+  CHECK(std::count(serial.begin(), serial.end(), 0) > static_cast<long>(states.size() / 20));
 }
 
 TEST_CASE("isValid allocates nothing after warm-up", "[collision]") {
@@ -211,7 +212,7 @@ TEST_CASE("padding p makes a state invalid exactly when its minimum distance is 
     std::mt19937_64 rng(99);
     int only_padded = 0;
     int checked_distances = 0;
-    for (int i = 0; i < 800; ++i) {
+    for (int i = 0; i < 800 / duet::test::kTestScale; ++i) {
       const VectorX ql = randomConfiguration(*plain.setup.arms[0].model, rng);
       const VectorX qr = randomConfiguration(*plain.setup.arms[1].model, rng);
       const double d = plain.world->minimumDistance(ql, qr, c0).distance;
@@ -222,11 +223,11 @@ TEST_CASE("padding p makes a state invalid exactly when its minimum distance is 
       REQUIRE(v1 == (d > padded.padding));
       only_padded += (v0 && !v1) ? 1 : 0;
       // Hulls and boxes only: the GJK distance equals FCL's exact triangle-mesh distance.
-      if (iiwa && v0 && checked_distances < 40) {
+      if (iiwa && v0 && checked_distances < 40 / duet::test::kTestScale) {
         ++checked_distances;
         REQUIRE(std::abs(reference.meshDistance(ql, qr) - d) < 1e-6);
       }
     }
-    CHECK(only_padded > 10);
+    CHECK(only_padded > 10 / duet::test::kTestScale);
   }
 }

@@ -136,7 +136,8 @@ struct DistanceReport {
 
 class CollisionWorld;
 
-/// Per-thread scratch of the queries: link poses, world poses of every shape. Bound to one world.
+/// Per-thread scratch of the queries: link poses, world poses of every shape. Bound to one world by address:
+/// make contexts after the world has reached its final place (do not move the world afterwards).
 /// Thread-safety: one context per thread; not shareable.
 class CollisionContext {
  public:
