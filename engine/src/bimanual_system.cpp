@@ -59,6 +59,7 @@ BimanualSystem::BimanualSystem(std::shared_ptr<const BimanualSetup> setup, std::
       throw std::invalid_argument(std::string("BimanualSystem: the ") + to_string(a) +
                                   " arm's ee link must be the tip of its model chain");
     ik_[index(a)] = makeIkSolver(arm.model);
+    corrector_[index(a)] = std::make_shared<const DlsIkSolver>(arm.model);
   }
   if (std::string(followerIk().method()) == "dls") {
     DlsSettings quick;
@@ -101,7 +102,7 @@ Eigen::Isometry3d BimanualSystem::followerTipTarget(const Eigen::Ref<const Vecto
 
 IkStatus BimanualSystem::lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                               SystemWorkspace& ws, VectorX& q_F) const {
-  return followerIk().solve(followerTipTarget(q_L), seed_F, ws.ik, q_F);
+  return followerCorrector().solve(followerTipTarget(q_L), seed_F, ws.ik, q_F);
 }
 
 IkStatus BimanualSystem::liftRandom(const Eigen::Ref<const VectorX>& q_L, std::mt19937_64& rng, SystemWorkspace& ws,

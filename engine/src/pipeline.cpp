@@ -52,11 +52,6 @@ std::vector<int> findDiscontinuities(const BimanualSystem& sys, const std::vecto
   return out;
 }
 
-void unwrapPath(const BimanualSystem& sys, std::vector<VectorX>& path) {
-  for (std::size_t k = 1; k < path.size(); ++k)
-    for (int i = 0; i < sys.dof(); ++i)
-      if (sys.wraps(i)) path[k][i] = path[k - 1][i] + wrapAngle(path[k][i] - path[k - 1][i]);
-}
 
 Pipeline::Pipeline(const Problem& problem, PipelineSettings settings)
     : problem_(problem), settings_(settings), ws_(problem.system->world(), settings.planner.seed), rng_(settings.planner.seed) {}

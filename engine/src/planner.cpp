@@ -63,6 +63,7 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
     const int n_right = sys.setup().arm(Arm::kRight).model->dof();
     if (e.q_left.size() != n_left || e.q_right.size() != n_right) {
       out.failure = StateStatus::kInvalidInput;
+      out.malformed = true;
       out.message = "configuration sizes " + std::to_string(e.q_left.size()) + "/" + std::to_string(e.q_right.size()) +
                     ", expected " + std::to_string(n_left) + "/" + std::to_string(n_right);
       return out;
@@ -81,6 +82,7 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
       const double v = s.orientation.violation(sys.leaderToolPose(q.head(nL)).linear());
       if (v > s.orientation.tolerance) {
         out.failure = StateStatus::kInvalidInput;
+        out.malformed = true;
         out.message = "configuration violates the absolute orientation constraint by " + std::to_string(v) + " rad";
         return out;
       }
@@ -91,6 +93,7 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
   // A pose: leader preimages x follower branches.
   if (!e.X_WT.matrix().allFinite() || !isValidTarget(e.X_WT)) {
     out.failure = StateStatus::kInvalidInput;
+    out.malformed = true;
     out.message = "pose is not a finite rigid transform";
     return out;
   }
@@ -98,6 +101,7 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
     const double v = s.orientation.violation(e.X_WT.linear());
     if (v > s.orientation.tolerance) {
       out.failure = StateStatus::kInvalidInput;
+      out.malformed = true;
       out.message = "pose violates the absolute orientation constraint by " + std::to_string(v) + " rad";
       return out;
     }
@@ -160,7 +164,7 @@ PlanResult RrtConnectPlanner::plan(const Endpoint& start, const Endpoint& goal) 
   const EndpointSet g = makeEndpointSet(*sys_, goal, settings_, ws_);
   r.stats.time_endpoints = seconds(t0, Clock::now());
   if (s.states.empty()) {
-    r.status = s.failure == StateStatus::kInvalidInput ? PlanStatus::kInvalidInput
+    r.status = s.malformed ? PlanStatus::kInvalidInput
                : start.kind == Endpoint::Kind::kPose   ? PlanStatus::kNoStartPreimage
                                                        : PlanStatus::kInvalidStart;
     r.message = "start: " + s.message;
@@ -168,7 +172,7 @@ PlanResult RrtConnectPlanner::plan(const Endpoint& start, const Endpoint& goal) 
     return r;
   }
   if (g.states.empty()) {
-    r.status = g.failure == StateStatus::kInvalidInput ? PlanStatus::kInvalidInput
+    r.status = g.malformed ? PlanStatus::kInvalidInput
                : goal.kind == Endpoint::Kind::kPose    ? PlanStatus::kNoGoalPreimage
                                                        : PlanStatus::kInvalidGoal;
     r.message = "goal: " + g.message;
@@ -216,7 +220,7 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
     VectorX seedL(nL);
     for (int i = 0; i < nL; ++i) seedL[i] = std::uniform_real_distribution<double>(L.samplingLower()[i], L.samplingUpper()[i])(rng_);
     ++r.stats.interpolation.ik_calls;
-    if (sys.leaderIk().solve(sys.leaderTipTarget(X), seedL, ws_.ik, qL) != IkStatus::kSolved) {
+    if (sys.leaderCorrector().solve(sys.leaderTipTarget(X), seedL, ws_.ik, qL) != IkStatus::kSolved) {
       ++r.stats.interpolation.ik_failures;
       ++r.stats.sample_failures;
       return false;
@@ -283,6 +287,13 @@ void RrtConnectPlanner::extractPath(const Tree& a, std::int32_t ia, const Tree& 
   r.path = pa;
   r.path.insert(r.path.end(), pb.begin() + 1, pb.end());
   if (!a_is_start) std::reverse(r.path.begin(), r.path.end());
+  unwrapPath(*sys_, r.path);
+}
+
+void unwrapPath(const BimanualSystem& sys, std::vector<VectorX>& path) {
+  for (std::size_t k = 1; k < path.size(); ++k)
+    for (int i = 0; i < sys.dof(); ++i)
+      if (sys.wraps(i)) path[k][i] = path[k - 1][i] + wrapAngle(path[k][i] - path[k - 1][i]);
 }
 
 PlanResult RrtConnectPlanner::plan(const std::vector<VectorX>& starts, const std::vector<VectorX>& goals) {

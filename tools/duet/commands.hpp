@@ -22,7 +22,7 @@ struct PlatformBenchOptions {
   int threads = 1;
   int shard_index = 0, shard_count = 1;
   double time_limit = 120.0;
-  bool from_poses = false;
+  bool from_poses = true;  // the paper plans from poses (N preimages): configurations may sit on unjoinable branches
   int preimages = 8;
   std::string json_file;
   std::string queries_file;  ///< "" = robots/queries/platforms.json

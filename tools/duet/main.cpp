@@ -59,7 +59,8 @@ int main(int argc, char** argv) {
   b_plat->add_option("--threads", plat.threads, "queries in parallel")->capture_default_str()->check(CLI::PositiveNumber);
   b_plat->add_option("--shard", shard, "i/n: every n-th query starting at i");
   b_plat->add_option("--time-limit", plat.time_limit, "planning time limit per query [s]")->capture_default_str();
-  b_plat->add_flag("--from-poses", plat.from_poses, "plan from the recorded leader tool poses");
+  b_plat->add_flag("--from-poses,!--from-configurations", plat.from_poses,
+                   "plan from the recorded leader tool poses (default) or from the recorded configurations");
   b_plat->add_option("--preimages", plat.preimages, "preimages per pose with --from-poses")->capture_default_str();
   b_plat->add_option("--json", plat.json_file, "write the results as JSON");
   b_plat->add_option("--queries", plat.queries_file, "query set (default robots/queries/platforms.json)");

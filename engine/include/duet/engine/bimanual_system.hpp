@@ -82,8 +82,13 @@ class BimanualSystem {
   [[nodiscard]] int dof() const { return n_leader_ + n_follower_; }
   [[nodiscard]] const RobotModel& leaderModel() const { return *setup_->arm(leader_).model; }
   [[nodiscard]] const RobotModel& followerModel() const { return *setup_->arm(follower()).model; }
+  /// The arms' IK solvers: analytic where the kinematics allow (used for all-solutions queries: start/goal
+  /// preimages, sample lifts), and the warm-started DLS correctors used along edges (the more continuous
+  /// choice: an analytic solve keeps the seed's branch / arm angle and cannot follow the self-motion).
   [[nodiscard]] const IkSolver& leaderIk() const { return *ik_[index(leader_)]; }
   [[nodiscard]] const IkSolver& followerIk() const { return *ik_[index(follower())]; }
+  [[nodiscard]] const IkSolver& leaderCorrector() const { return *corrector_[index(leader_)]; }
+  [[nodiscard]] const IkSolver& followerCorrector() const { return *corrector_[index(follower())]; }
   [[nodiscard]] std::shared_ptr<const IkSolver> ikSolver(Arm a) const { return ik_[index(a)]; }
   /// The metric of paper eq. 8 over full states.
   [[nodiscard]] const WeightedWrappedMetric& metric() const { return metric_; }
@@ -136,6 +141,7 @@ class BimanualSystem {
   std::shared_ptr<const BimanualSetup> setup_;
   std::shared_ptr<const CollisionWorld> world_;
   std::shared_ptr<const IkSolver> ik_[2];
+  std::shared_ptr<const IkSolver> corrector_[2];
   std::shared_ptr<const IkSolver> sampling_ik_;  // short-budget DLS for numeric followers, else null
   Eigen::Isometry3d X_LR_, T_LF_;
   Arm leader_;

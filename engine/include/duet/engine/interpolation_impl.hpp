@@ -88,8 +88,15 @@ EdgeOutcome interpolate(const BimanualSystem& sys, const Eigen::Ref<const Vector
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
       X.translation() = X_a.translation() + a * dp;
       X.linear() = X_a.linear() * so3Exp(a * dw);
+      // The leader's seed is predicted toward its target configuration as the follower's is: a redundant
+      // leader then lands on the target state (not just its pose) and the edge can connect.
+      VectorX seed_L = prev.head(nL);
+      for (int i = 0; i < nL; ++i) {
+        const double x = to[i] - prev[i];
+        seed_L[i] += fraction >= 1.0 ? (sys.wraps(i) ? wrapAngle(x) : x) / static_cast<double>(K - k + 1) : 0.0;
+      }
       ++counters.ik_calls;
-      if (sys.leaderIk().solve(sys.leaderTipTarget(X), prev.head(nL), ws.ik, q_L) != IkStatus::kSolved) {
+      if (sys.leaderCorrector().solve(sys.leaderTipTarget(X), seed_L, ws.ik, q_L) != IkStatus::kSolved) {
         ++counters.ik_failures;
         ++counters.steps;
         out.stop = StateStatus::kIkFailed;

@@ -80,8 +80,6 @@ struct PipelineResult {
 std::vector<int> findDiscontinuities(const BimanualSystem& sys, const std::vector<VectorX>& path,
                                      const InterpolationSettings& s);
 
-/// Makes continuous joints continuous along the path (removes 2 pi wraps between consecutive states).
-void unwrapPath(const BimanualSystem& sys, std::vector<VectorX>& path);
 
 class Pipeline {
  public:

@@ -115,6 +115,7 @@ struct PlanResult {
 struct EndpointSet {
   std::vector<VectorX> states;
   StateStatus failure = StateStatus::kValid;  ///< for a configuration: why it is invalid
+  bool malformed = false;  ///< the endpoint itself is malformed (sizes, not a rigid pose, contradicts the orientation)
   std::string message;
 };
 EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const PlannerSettings& s, SystemWorkspace& ws);
@@ -157,6 +158,10 @@ class RrtConnectPlanner {
   SystemWorkspace ws_;
   Tree trees_[2];
 };
+
+/// Makes continuous joints continuous along the path (removes 2 pi wraps between consecutive states, e.g.
+/// where the two trees meet). The planner's paths are returned unwrapped.
+void unwrapPath(const BimanualSystem& sys, std::vector<VectorX>& path);
 
 /// Length of a path of full states in C-space: the sum of the 2-norms of consecutive wrapped differences
 /// (unweighted), as in the paper's tables.
