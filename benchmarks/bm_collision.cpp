@@ -20,6 +20,7 @@
 #include "duet/collision/fcl_reference.hpp"
 #include "duet/collision/scene.hpp"
 #include "duet/kinematics/setup.hpp"
+#include "duet/kinematics/sampling.hpp"
 
 namespace {
 
@@ -51,12 +52,7 @@ std::shared_ptr<CollisionBench> makeBench(const std::string& setup_name, const s
   duet::CollisionContext ctx(*b->world);
   std::mt19937_64 rng(777);
   std::vector<std::pair<duet::VectorX, duet::VectorX>> valid, invalid;
-  auto draw = [&](const duet::RobotModel& m) {
-    duet::VectorX q(m.dof());
-    for (int j = 0; j < m.dof(); ++j)
-      q[j] = std::uniform_real_distribution<double>(m.samplingLower()[j], m.samplingUpper()[j])(rng);
-    return q;
-  };
+  auto draw = [&](const duet::RobotModel& m) { return duet::randomConfiguration(m, rng); };
   for (int i = 0; i < kMaxDraws && (valid.size() < kStatesPerKind || invalid.size() < kStatesPerKind); ++i) {
     duet::VectorX ql = draw(*b->setup.arms[0].model);
     duet::VectorX qr = draw(*b->setup.arms[1].model);

@@ -91,15 +91,11 @@ void bmInterpolationStep(benchmark::State& state, const char* setup, const char*
   std::mt19937_64 rng(3);
   // Valid states and a leader step of 0.02 rad from each.
   std::vector<duet::VectorX> states, targets;
-  duet::VectorX qL(sys.leaderDof()), qF(sys.followerDof()), q(sys.dof());
+  duet::VectorX q;
   while (states.size() < 256) {
-    for (int i = 0; i < sys.leaderDof(); ++i)
-      qL[i] = std::uniform_real_distribution<double>(sys.leaderModel().samplingLower()[i], sys.leaderModel().samplingUpper()[i])(rng);
-    if (sys.liftRandom(qL, rng, ws, qF) != duet::IkStatus::kSolved) continue;
-    q << qL, qF;
-    if (sys.check(q, ws) != duet::StateStatus::kValid) continue;
+    if (!sys.randomValidState(rng, ws, q)) throw std::runtime_error("no valid state found");
     states.push_back(q);
-    duet::VectorX t = qL;
+    duet::VectorX t = q.head(sys.leaderDof());
     for (int i = 0; i < t.size(); ++i) t[i] += std::uniform_real_distribution<double>(-0.02, 0.02)(rng);
     targets.push_back(t);
   }

@@ -21,6 +21,7 @@
 #include "duet/kinematics/ik_chart.hpp"
 #include "duet/kinematics/setup.hpp"
 #include "duet/kinematics/ik_dls.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "duet/kinematics/ik_factory.hpp"
 #include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/ik_ur5.hpp"
@@ -46,9 +47,7 @@ std::shared_ptr<const duet::RobotModel> loadRobot(const Robot& r) {
 std::vector<duet::VectorX> configs(const duet::RobotModel& m, std::size_t n, double margin) {
   std::mt19937_64 rng(11);
   std::vector<duet::VectorX> out(n, duet::VectorX(m.dof()));
-  for (auto& q : out)
-    for (int i = 0; i < m.dof(); ++i)
-      q[i] = std::uniform_real_distribution<double>(m.samplingLower()[i] + margin, m.samplingUpper()[i] - margin)(rng);
+  for (auto& q : out) q = duet::randomConfiguration(m, rng, margin);
   return out;
 }
 

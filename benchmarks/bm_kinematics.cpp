@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "duet/kinematics/robot_model.hpp"
+#include "duet/kinematics/sampling.hpp"
 
 namespace {
 
@@ -29,9 +30,7 @@ duet::RobotModel loadRobot(const Robot& r) {
 std::vector<duet::VectorX> configs(const duet::RobotModel& m, std::size_t n) {
   std::mt19937_64 rng(7);
   std::vector<duet::VectorX> out(n, duet::VectorX(m.dof()));
-  for (auto& q : out)
-    for (int i = 0; i < m.dof(); ++i)
-      q[i] = std::uniform_real_distribution<double>(m.samplingLower()[i], m.samplingUpper()[i])(rng);
+  for (auto& q : out) q = duet::randomConfiguration(m, rng);
   return out;
 }
 

@@ -6,6 +6,7 @@
 
 #include "duet/kinematics/ik_dls.hpp"
 #include "duet/kinematics/ik_factory.hpp"
+#include "duet/kinematics/sampling.hpp"
 
 namespace duet {
 
@@ -115,9 +116,19 @@ IkStatus BimanualSystem::liftRandom(const Eigen::Ref<const VectorX>& q_L, std::m
     q_F = ws.solutions.q[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(ws.solutions.size))];
     return IkStatus::kSolved;
   }
-  VectorX seed(F.dof());
-  for (int i = 0; i < F.dof(); ++i) seed[i] = std::uniform_real_distribution<double>(F.samplingLower()[i], F.samplingUpper()[i])(rng);
-  return sampling_ik_->solve(target, seed, ws.ik, q_F);
+  return sampling_ik_->solve(target, randomConfiguration(F, rng), ws.ik, q_F);
+}
+
+bool BimanualSystem::randomValidState(std::mt19937_64& rng, SystemWorkspace& ws, VectorX& q, long max_attempts) const {
+  VectorX q_F(n_follower_);
+  for (long attempt = 0; attempt < max_attempts; ++attempt) {
+    const VectorX q_L = randomConfiguration(leaderModel(), rng);
+    if (liftRandom(q_L, rng, ws, q_F) != IkStatus::kSolved) continue;
+    q.resize(dof());
+    q << q_L, q_F;
+    if (check(q, ws) == StateStatus::kValid) return true;
+  }
+  return false;
 }
 
 double BimanualSystem::followerSigmaMin(const Eigen::Ref<const VectorX>& q_F, SystemWorkspace& ws) const {
@@ -199,8 +210,7 @@ void BimanualSystem::buildReachabilityBox() {
   VectorX q_L(n_leader_), q_F(n_follower_);
   int hits = 0;
   for (int s = 0; s < settings_.reachability_samples; ++s) {
-    for (int i = 0; i < n_leader_; ++i)
-      q_L[i] = std::uniform_real_distribution<double>(leaderModel().samplingLower()[i], leaderModel().samplingUpper()[i])(rng);
+    q_L = randomConfiguration(leaderModel(), rng);
     const Eigen::Isometry3d target = followerTipTarget(q_L);
     if (probe.solveCold(target, ws, q_F) != IkStatus::kSolved) continue;
     reach_box_.extend(leaderToolPose(q_L).translation());

@@ -33,21 +33,18 @@ StateStatus interpolationStep(const BimanualSystem& sys, const Eigen::Ref<const 
     ++counters.jumps;
     return StateStatus::kJump;
   }
-  if (!sys.leaderModel().withinLimits(out.head(nL)) || !sys.followerModel().withinLimits(out.tail(nF))) {
-    ++counters.limit_failures;
-    return StateStatus::kJointLimits;
+  const StateStatus st = sys.check(out, ws);
+  switch (st) {
+    case StateStatus::kJointLimits: ++counters.limit_failures; break;
+    case StateStatus::kSingular: ++counters.singular_failures; break;
+    case StateStatus::kCollision:
+      ++counters.collision_checks;
+      ++counters.collisions;
+      break;
+    case StateStatus::kValid: ++counters.collision_checks; break;
+    default: break;
   }
-  if (sys.settings().singularity_margin > 0.0 && sys.followerSigmaMin(out.tail(nF), ws) < sys.settings().singularity_margin) {
-    ++counters.singular_failures;
-    return StateStatus::kSingular;
-  }
-  ++counters.collision_checks;
-  sys.toLeftRight(out, ws.q_left, ws.q_right);
-  if (!sys.world().isValid(ws.q_left, ws.q_right, ws.collision)) {
-    ++counters.collisions;
-    return StateStatus::kCollision;
-  }
-  return StateStatus::kValid;
+  return st;
 }
 
 }  // namespace duet

@@ -22,19 +22,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double segmentLength(const BimanualSystem& sys, const std::vector<VectorX>& p, std::size_t a, std::size_t b) {
-  double len = 0.0;
-  for (std::size_t k = a + 1; k <= b; ++k) {
-    double s = 0.0;
-    for (int i = 0; i < p[k].size(); ++i) {
-      const double x = p[k][i] - p[k - 1][i];
-      const double d = sys.wraps(i) ? wrapAngle(x) : x;
-      s += d * d;
-    }
-    len += std::sqrt(s);
-  }
-  return len;
-}
 
 // A state of `from` (leader-first) expressed for `to` (the other leader): swap the two parts.
 VectorX swapRoles(const BimanualSystem& from, const VectorX& q) {
@@ -173,15 +160,8 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
     const EdgeOutcome e = interpolate(sys, path[i], path[j], 1.0, is, ws_, counters,
                                       [&](const VectorX& q) { segment.push_back(q); });
     if (!e.reached) continue;
-    double new_len = 0.0;
-    {
-      std::vector<VectorX> tmp;
-      tmp.reserve(segment.size() + 1);
-      tmp.push_back(path[i]);
-      tmp.insert(tmp.end(), segment.begin(), segment.end());
-      new_len = segmentLength(sys, tmp, 0, tmp.size() - 1);
-    }
-    if (new_len >= segmentLength(sys, path, i, j) - 1e-9) continue;
+    const double new_len = stateDistance(sys, path[i], segment.front()) + pathLength(sys, segment);
+    if (new_len >= pathLength(sys, path, i, j) - 1e-9) continue;
     segment.back() = path[j];  // keep the waypoint exactly (equal within the reach tolerance)
     path.erase(path.begin() + static_cast<std::ptrdiff_t>(i + 1), path.begin() + static_cast<std::ptrdiff_t>(j + 1));
     path.insert(path.begin() + static_cast<std::ptrdiff_t>(i + 1), segment.begin(), segment.end());

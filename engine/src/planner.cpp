@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "duet/kinematics/lie.hpp"
+#include "duet/kinematics/sampling.hpp"
 
 namespace duet {
 
@@ -39,18 +40,10 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-double wrappedInf(const BimanualSystem& sys, const VectorX& a, const VectorX& b) {
-  double m = 0.0;
-  for (int i = 0; i < a.size(); ++i) {
-    const double x = b[i] - a[i];
-    m = std::max(m, std::abs(sys.wraps(i) ? wrapAngle(x) : x));
-  }
-  return m;
-}
 
 bool distinctFromAll(const BimanualSystem& sys, const std::vector<VectorX>& set, const VectorX& q, double tol) {
   for (const auto& s : set)
-    if (wrappedInf(sys, s, q) < tol) return false;
+    if (detail::wrappedMaxAbs(sys, s, q) < tol) return false;
   return true;
 }
 }  // namespace
@@ -163,22 +156,16 @@ PlanResult RrtConnectPlanner::plan(const Endpoint& start, const Endpoint& goal) 
   const EndpointSet s = makeEndpointSet(*sys_, start, settings_, ws_);
   const EndpointSet g = makeEndpointSet(*sys_, goal, settings_, ws_);
   r.stats.time_endpoints = seconds(t0, Clock::now());
-  if (s.states.empty()) {
-    r.status = s.malformed ? PlanStatus::kInvalidInput
-               : start.kind == Endpoint::Kind::kPose   ? PlanStatus::kNoStartPreimage
-                                                       : PlanStatus::kInvalidStart;
-    r.message = "start: " + s.message;
+  const auto failed = [&](const EndpointSet& set, const Endpoint& e, bool is_start) {
+    r.status = set.malformed                          ? PlanStatus::kInvalidInput
+               : e.kind == Endpoint::Kind::kPose      ? (is_start ? PlanStatus::kNoStartPreimage : PlanStatus::kNoGoalPreimage)
+                                                      : (is_start ? PlanStatus::kInvalidStart : PlanStatus::kInvalidGoal);
+    r.message = std::string(is_start ? "start: " : "goal: ") + set.message;
     r.stats.time_total = r.stats.time_endpoints;
     return r;
-  }
-  if (g.states.empty()) {
-    r.status = g.malformed ? PlanStatus::kInvalidInput
-               : goal.kind == Endpoint::Kind::kPose    ? PlanStatus::kNoGoalPreimage
-                                                       : PlanStatus::kInvalidGoal;
-    r.message = "goal: " + g.message;
-    r.stats.time_total = r.stats.time_endpoints;
-    return r;
-  }
+  };
+  if (s.states.empty()) return failed(s, start, true);
+  if (g.states.empty()) return failed(g, goal, false);
   PlanResult p = plan(s.states, g.states);
   p.stats.time_endpoints = r.stats.time_endpoints;
   p.stats.time_total += r.stats.time_endpoints;
@@ -192,7 +179,7 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
   ++r.stats.samples;
   VectorX qL(nL), qF(nF);
   if (settings_.sampler == SamplerMode::kJoint) {
-    for (int i = 0; i < nL; ++i) qL[i] = std::uniform_real_distribution<double>(L.samplingLower()[i], L.samplingUpper()[i])(rng_);
+    qL = randomConfiguration(L, rng_);
     if (!sys.inReachabilityBox(qL)) {
       ++r.stats.box_rejections;
       ++r.stats.sample_failures;
@@ -217,8 +204,7 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
                               std::normal_distribution<double>()(rng_), std::normal_distribution<double>()(rng_));
       X.linear() = quat.normalized().toRotationMatrix();
     }
-    VectorX seedL(nL);
-    for (int i = 0; i < nL; ++i) seedL[i] = std::uniform_real_distribution<double>(L.samplingLower()[i], L.samplingUpper()[i])(rng_);
+    const VectorX seedL = randomConfiguration(L, rng_);
     ++r.stats.interpolation.ik_calls;
     if (sys.leaderCorrector().solve(sys.leaderTipTarget(X), seedL, ws_.ik, qL) != IkStatus::kSolved) {
       ++r.stats.interpolation.ik_failures;
@@ -233,8 +219,7 @@ bool RrtConnectPlanner::sample(VectorX& q, PlanResult& r) {
     if (!settings_.unlifted_samples) return false;
     // Keep the sample as a direction: a uniform follower part. The extension toward it stays on the
     // manifold (every step is corrected by IK) and stops where the constraint becomes infeasible.
-    const RobotModel& F = sys.followerModel();
-    for (int i = 0; i < nF; ++i) qF[i] = std::uniform_real_distribution<double>(F.samplingLower()[i], F.samplingUpper()[i])(rng_);
+    qF = randomConfiguration(sys.followerModel(), rng_);
   }
   q.resize(nL + nF);
   q << qL, qF;
@@ -331,7 +316,7 @@ PlanResult RrtConnectPlanner::plan(const std::vector<VectorX>& starts, const std
   // A start that is a goal: the trivial path.
   for (std::size_t i = 0; i < starts.size(); ++i)
     for (std::size_t j = 0; j < goals.size(); ++j)
-      if (wrappedInf(sys, starts[i], goals[j]) <= settings_.interpolation.reach_tolerance) {
+      if (detail::wrappedMaxAbs(sys, starts[i], goals[j]) <= settings_.interpolation.reach_tolerance) {
         r.path = {starts[i]};
         return finish(PlanStatus::kSolved);
       }
@@ -376,18 +361,24 @@ PlanResult RrtConnectPlanner::plan(const std::vector<VectorX>& starts, const std
   }
 }
 
-double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path) {
-  double len = 0.0;
-  for (std::size_t k = 1; k < path.size(); ++k) {
-    double s = 0.0;
-    for (int i = 0; i < path[k].size(); ++i) {
-      const double x = path[k][i] - path[k - 1][i];
-      const double d = sys.wraps(i) ? wrapAngle(x) : x;
-      s += d * d;
-    }
-    len += std::sqrt(s);
+double stateDistance(const BimanualSystem& sys, const VectorX& a, const VectorX& b) {
+  double s = 0.0;
+  for (int i = 0; i < a.size(); ++i) {
+    const double x = b[i] - a[i];
+    const double d = sys.wraps(i) ? wrapAngle(x) : x;
+    s += d * d;
   }
+  return std::sqrt(s);
+}
+
+double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path, std::size_t first, std::size_t last) {
+  double len = 0.0;
+  for (std::size_t k = first + 1; k <= last && k < path.size(); ++k) len += stateDistance(sys, path[k - 1], path[k]);
   return len;
+}
+
+double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path) {
+  return path.empty() ? 0.0 : pathLength(sys, path, 0, path.size() - 1);
 }
 
 }  // namespace duet

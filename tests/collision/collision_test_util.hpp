@@ -8,6 +8,7 @@
 #include "duet/collision/collision_world.hpp"
 #include "duet/collision/scene.hpp"
 #include "duet/kinematics/setup.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "test_paths.hpp"
 
 namespace duet::test {
@@ -44,14 +45,7 @@ inline WorldFixture loadWorld(const std::string& setup_name, const std::string& 
 }
 
 /// A uniform random configuration of one arm within its sampling limits.
-inline VectorX randomConfiguration(const RobotModel& m, std::mt19937_64& rng) {
-  VectorX q(m.dof());
-  for (int j = 0; j < m.dof(); ++j) {
-    std::uniform_real_distribution<double> u(m.samplingLower()[j], m.samplingUpper()[j]);
-    q[j] = u(rng);
-  }
-  return q;
-}
+using duet::randomConfiguration;
 
 inline VectorX vec(std::initializer_list<double> v) {
   VectorX q(static_cast<Eigen::Index>(v.size()));

@@ -117,18 +117,8 @@ Problem platformProblem(const std::string& setup, const std::string& scene, cons
   return std::move(p).value();
 }
 
-// A valid random state of a system (leader uniform, follower by a random lift).
 bool randomValidState(const BimanualSystem& sys, std::mt19937_64& rng, SystemWorkspace& ws, VectorX& q) {
-  VectorX qL(sys.leaderDof()), qF(sys.followerDof());
-  for (int attempt = 0; attempt < 20000; ++attempt) {
-    for (int i = 0; i < sys.leaderDof(); ++i)
-      qL[i] = std::uniform_real_distribution<double>(sys.leaderModel().samplingLower()[i], sys.leaderModel().samplingUpper()[i])(rng);
-    if (sys.liftRandom(qL, rng, ws, qF) != IkStatus::kSolved) continue;
-    q.resize(sys.dof());
-    q << qL, qF;
-    if (sys.check(q, ws) == StateStatus::kValid) return true;
-  }
-  return false;
+  return sys.randomValidState(rng, ws, q);
 }
 }  // namespace
 

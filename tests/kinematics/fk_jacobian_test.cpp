@@ -6,6 +6,7 @@
 #include "alloc_counter.hpp"
 #include "duet/kinematics/lie.hpp"
 #include "duet/kinematics/robot_model.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "test_paths.hpp"
 
 using namespace duet;
@@ -30,14 +31,6 @@ RobotModel load(const std::string& path, const std::string& base, const std::str
   return std::move(m).value();
 }
 
-VectorX randomConfig(const RobotModel& m, std::mt19937_64& rng) {
-  VectorX q(m.dof());
-  for (int i = 0; i < m.dof(); ++i) {
-    std::uniform_real_distribution<double> u(m.samplingLower()[i], m.samplingUpper()[i]);
-    q[i] = u(rng);
-  }
-  return q;
-}
 
 }  // namespace
 
@@ -82,7 +75,7 @@ TEST_CASE("iiwa14 forward kinematics equals the standard DH chain of its analyti
   REQUIRE(m.dof() == 7);
   std::mt19937_64 rng(21);
   for (int n = 0; n < 1000; ++n) {
-    const VectorX q = randomConfig(m, rng);
+    const VectorX q = randomConfiguration(m, rng);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     for (int i = 0; i < 7; ++i) {
       X = X * Eigen::AngleAxisd(q[i], Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(0, 0, d[i]) *
@@ -111,7 +104,7 @@ TEST_CASE("analytic Jacobians match central differences on random configurations
     std::mt19937_64 rng(31);
     const double h = 1e-6;
     for (int n = 0; n < 1000; ++n) {
-      const VectorX q = randomConfig(m, rng);
+      const VectorX q = randomConfiguration(m, rng);
       const int link = n % 3 == 0 ? m.tipLink() : static_cast<int>(rng() % static_cast<std::uint64_t>(m.numLinks()));
       Matrix6X Js, Jb, Jw;
       m.jacobian(q, Js, JacobianFrame::kSpatial, link);
@@ -145,7 +138,7 @@ TEST_CASE("forward kinematics of all links agrees with single-link FK and alloca
     Matrix6X J;
     Eigen::Isometry3d X;
     for (int n = 0; n < 200; ++n) {
-      const VectorX q = randomConfig(m, rng);
+      const VectorX q = randomConfiguration(m, rng);
       test::AllocationScope scope;
       m.forwardKinematicsAll(q, all.data());
       m.jacobian(q, J, JacobianFrame::kBody);

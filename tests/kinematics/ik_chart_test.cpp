@@ -10,6 +10,7 @@
 #include "duet/kinematics/ik_chart.hpp"
 #include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/lie.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "test_paths.hpp"
 
 using namespace duet;
@@ -24,12 +25,6 @@ BimanualSetup load(const std::string& rel) {
   return std::move(s).value();
 }
 
-VectorX randomConfig(const RobotModel& m, std::mt19937_64& rng, double margin = 0.0) {
-  VectorX q(m.dof());
-  for (int i = 0; i < m.dof(); ++i)
-    q[i] = std::uniform_real_distribution<double>(m.samplingLower()[i] + margin, m.samplingUpper()[i] - margin)(rng);
-  return q;
-}
 
 // Residual of (q_leader, q_follower) in the setup's left/right convention.
 double residual(const BimanualSetup& s, Arm leader, const VectorX& qL, const VectorX& qF, const Eigen::Isometry3d& X_LR) {
@@ -42,7 +37,7 @@ bool validState(const BimanualSetup& s, const FollowerChart& chart, std::mt19937
                 VectorX& qF) {
   const ArmSetup& F = s.arm(chart.follower());
   const ArmSetup& L = s.arm(chart.leader());
-  qF = randomConfig(*F.model, rng, 0.2);
+  qF = randomConfiguration(*F.model, rng, 0.2);
   const Eigen::Isometry3d X_WF = F.toolPose(qF);
   const Eigen::Isometry3d X_WL = X_WF * chart.leaderToFollowerTool().inverse();
   DlsSettings quick;
@@ -83,7 +78,7 @@ TEST_CASE("the follower chart puts the pair on the constraint manifold along lea
         REQUIRE(starts.size() >= 5);
         std::vector<VectorX> dirs;
         for (std::size_t n = 0; n < starts.size(); ++n) {
-          VectorX dir = randomConfig(*s.arm(leader).model, rng);
+          VectorX dir = randomConfiguration(*s.arm(leader).model, rng);
           dirs.push_back(dir / dir.cwiseAbs().maxCoeff());
         }
         for (FollowerMode mode : {FollowerMode::kSolver, FollowerMode::kDlsWarm}) {
@@ -141,7 +136,7 @@ TEST_CASE("leader preimages reproduce the leader tool pose and are distinct") {
     IkWorkspace ws(2002);
     IkSolutions sols;
     for (int n = 0; n < 5; ++n) {
-      const Eigen::Isometry3d X_WT = L.toolPose(randomConfig(*L.model, rng, 0.2));
+      const Eigen::Isometry3d X_WT = L.toolPose(randomConfiguration(*L.model, rng, 0.2));
       const IkStatus st = chart.leaderPreimages(X_WT, 16, ws, sols);
       INFO(rel << " pose " << n << " status " << to_string(st));
       REQUIRE(st == IkStatus::kSolved);

@@ -6,6 +6,7 @@
 #include "alloc_counter.hpp"
 #include "duet/kinematics/ik_dls.hpp"
 #include "duet/kinematics/lie.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "test_paths.hpp"
 
 using namespace duet;
@@ -31,12 +32,6 @@ std::shared_ptr<const RobotModel> loadRobot(const RobotCase& r) {
 }
 
 // Uniform in the sampling box shrunk by `margin` from each bound.
-VectorX randomConfig(const RobotModel& m, std::mt19937_64& rng, double margin = 0.0) {
-  VectorX q(m.dof());
-  for (int i = 0; i < m.dof(); ++i)
-    q[i] = std::uniform_real_distribution<double>(m.samplingLower()[i] + margin, m.samplingUpper()[i] - margin)(rng);
-  return q;
-}
 
 double positionError(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
   return (A.translation() - B.translation()).norm();
@@ -66,7 +61,7 @@ TEST_CASE("a DLS solve warm-started 0.05 rad away converges to 1e-12 and stays o
     int solved = 0;
     int tried = 0;
     for (int n = 0; n < 3000; ++n) {
-      const VectorX q = randomConfig(*model, rng, 0.1);
+      const VectorX q = randomConfiguration(*model, rng, 0.1);
       if (smallestSingularValue(*model, q) < 0.02) continue;  // the law below is about regular points
       ++tried;
       VectorX s = q;
@@ -104,7 +99,7 @@ TEST_CASE("a DLS solve from 0.01 rad away needs at most five FK evaluations") {
     long total = 0;
     int count = 0;
     for (int n = 0; n < 500; ++n) {
-      const VectorX q = randomConfig(*model, rng, 0.1);
+      const VectorX q = randomConfiguration(*model, rng, 0.1);
       if (smallestSingularValue(*model, q) < 0.05) continue;
       VectorX s = q;
       for (int i = 0; i < s.size(); ++i) s[i] += (i % 2 ? 0.01 : -0.01);
@@ -128,7 +123,7 @@ TEST_CASE("cold DLS with random restarts solves random reachable poses within li
     int ok = 0;
     const int n_targets = 200;
     for (int n = 0; n < n_targets; ++n) {
-      const Eigen::Isometry3d X = model->forwardKinematics(randomConfig(*model, rng));
+      const Eigen::Isometry3d X = model->forwardKinematics(randomConfiguration(*model, rng));
       VectorX sol;
       const IkStatus st = solver.solveCold(X, ws, sol);
       INFO(rc.name << " seed " << seed << " target " << n << " status " << to_string(st));
@@ -182,7 +177,7 @@ TEST_CASE("DLS never returns a solved status with a wrong pose or outside the li
     std::uniform_real_distribution<double> noise(-0.1, 0.1);
     int statuses[5] = {0, 0, 0, 0, 0};
     for (int n = 0; n < 1000; ++n) {
-      VectorX q = randomConfig(*model, rng);
+      VectorX q = randomConfiguration(*model, rng);
       // Put one bounded joint on or beyond a limit, or one wrist/elbow joint at zero (singular for all three).
       const int j = static_cast<int>(rng() % static_cast<std::uint64_t>(model->dof()));
       const int kind = static_cast<int>(rng() % 3);
@@ -220,7 +215,7 @@ TEST_CASE("DLS keeps continuous joints unwrapped next to the seed") {
   std::mt19937_64 rng(1006);
   IkWorkspace ws(1);
   for (int n = 0; n < 300; ++n) {
-    VectorX q = randomConfig(*model, rng, 0.1);
+    VectorX q = randomConfiguration(*model, rng, 0.1);
     for (int i : {0, 2, 4, 6}) q[i] += 2.0 * M_PI * static_cast<double>(static_cast<int>(rng() % 5) - 2);
     VectorX s = q;
     s.array() += 0.02;
@@ -236,7 +231,7 @@ TEST_CASE("a warm DLS solve makes no heap allocation after warm-up") {
     const DlsIkSolver solver(model);
     std::mt19937_64 rng(1007);
     IkWorkspace ws(1);
-    const VectorX q = randomConfig(*model, rng, 0.3);
+    const VectorX q = randomConfiguration(*model, rng, 0.3);
     VectorX s = q;
     s.array() += 0.01;
     const Eigen::Isometry3d X = model->forwardKinematics(q);

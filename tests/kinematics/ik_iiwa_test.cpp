@@ -10,6 +10,7 @@
 #include "duet/kinematics/ik_factory.hpp"
 #include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/lie.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "test_paths.hpp"
 
 using namespace duet;
@@ -26,12 +27,6 @@ double poseError(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
   return std::max((A.translation() - B.translation()).norm(), so3Log(A.linear().transpose() * B.linear()).norm());
 }
 
-VectorX randomConfig(const RobotModel& m, std::mt19937_64& rng, double margin) {
-  VectorX q(m.dof());
-  for (int i = 0; i < m.dof(); ++i)
-    q[i] = std::uniform_real_distribution<double>(m.lowerLimits()[i] + margin, m.upperLimits()[i] - margin)(rng);
-  return q;
-}
 
 // Away from the documented singular sets: GC signs defined (|q2|, |q4|, |q6| >= 0.01), wrist not above the shoulder.
 bool regular(const RobotModel& m, const VectorX& q) {
@@ -51,7 +46,7 @@ TEST_CASE("every iiwa analytic solution reproduces the pose and solveAllBranches
   IkSolutions sols;
   int checked = 0;
   for (int n = 0; n < 10000; ++n) {
-    const VectorX q = randomConfig(*model, rng, 0.0);
+    const VectorX q = randomConfiguration(*model, rng, 0.0);
     const Eigen::Isometry3d X = model->forwardKinematics(q);
     const PsiBranch pb = solver.psiAndBranchOf(q);
     const IkStatus st = solver.solveAllBranches(X, pb.psi, sols);
@@ -93,7 +88,7 @@ TEST_CASE("the iiwa solve from a seed keeps the seed's arm angle and branch, and
   int tried = 0;
   int far = 0;
   for (int n = 0; n < 3000; ++n) {
-    const VectorX q = randomConfig(*model, rng, 0.1);
+    const VectorX q = randomConfiguration(*model, rng, 0.1);
     if (!regular(*model, q) || std::abs(q[1]) < 0.1 || std::abs(q[3]) < 0.1 || std::abs(q[5]) < 0.1) continue;
     VectorX s = q;
     for (int i = 0; i < 7; ++i) s[i] += noise(rng);
@@ -136,7 +131,7 @@ TEST_CASE("iiwa singular sets and joint limits give a status and never a wrong p
   IkSolutions sols;
   IkWorkspace ws(seed);
   for (int n = 0; n < 4000; ++n) {
-    VectorX q = randomConfig(*model, rng, 0.0);
+    VectorX q = randomConfiguration(*model, rng, 0.0);
     const int kind = n % 8;
     if (kind == 0) q[3] = 0.0;                                   // stretched elbow
     if (kind == 1) q[1] = 0.0;                                   // GC2 ambiguous
@@ -178,7 +173,7 @@ TEST_CASE("iiwa targets beyond the stretched elbow are unreachable and bad input
   VectorX sol;
   IkSolutions sols;
   for (int n = 0; n < 300; ++n) {
-    VectorX q = randomConfig(*model, rng, 0.0);
+    VectorX q = randomConfiguration(*model, rng, 0.0);
     q[3] = 0.0;
     Eigen::Isometry3d X = model->forwardKinematics(q);
     // Push the target 1 mm (or more) outward along the shoulder-wrist direction.
@@ -211,7 +206,7 @@ TEST_CASE("iiwa reachable psi intervals contain psiOf(q) and only feasible arm a
   const int samples = 360;
   const double h = 2.0 * M_PI / samples;
   for (int n = 0; n < 200; ++n) {
-    const VectorX q = randomConfig(*model, rng, 0.05);
+    const VectorX q = randomConfiguration(*model, rng, 0.05);
     if (!regular(*model, q)) continue;
     const Eigen::Isometry3d X = model->forwardKinematics(q);
     const PsiBranch pb = solver.psiAndBranchOf(q);

@@ -3,6 +3,7 @@
 
 #include "duet/kinematics/constraint.hpp"
 #include "duet/kinematics/lie.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "test_paths.hpp"
 
 using namespace duet;
@@ -16,11 +17,6 @@ BimanualSetup load(const std::string& rel) {
   return std::move(s).value();
 }
 
-VectorX randomConfig(const RobotModel& m, std::mt19937_64& rng) {
-  VectorX q(m.dof());
-  for (int i = 0; i < m.dof(); ++i) q[i] = std::uniform_real_distribution<double>(m.samplingLower()[i], m.samplingUpper()[i])(rng);
-  return q;
-}
 }  // namespace
 
 TEST_CASE("every shipped setup loads with the paper's three named transforms") {
@@ -53,8 +49,8 @@ TEST_CASE("the residual is zero on states built by construction and equals a kno
     const RobotModel& R = *s.arm(Arm::kRight).model;
     for (const auto& t : s.transforms) {
       for (int n = 0; n < 500; ++n) {
-        const VectorX qL = randomConfig(L, rng);
-        const VectorX qR = randomConfig(R, rng);
+        const VectorX qL = randomConfiguration(L, rng);
+        const VectorX qR = randomConfiguration(R, rng);
         // Build T from the two poses: by construction the residual vanishes.
         const Eigen::Isometry3d X_WL = s.arm(Arm::kLeft).toolPose(qL);
         const Eigen::Isometry3d X_WR = s.arm(Arm::kRight).toolPose(qR);

@@ -258,23 +258,9 @@ int genQueries(const GenQueriesOptions& opt, const std::string& robots_dir) {
           return kExitBadInput;
         }
         const BimanualSystem& sys = *p.value().system;
-        const RobotModel& lm = sys.leaderModel();
         SystemWorkspace ws(sys.world(), rng());
         const int count = std::string(scene) == "none" ? opt.none_count : opt.obstacle_count;
-        auto sampleValid = [&](VectorX& q) {
-          VectorX qL(lm.dof()), qF;
-          for (long attempt = 0; attempt < 2000000; ++attempt) {
-            for (int i = 0; i < lm.dof(); ++i)
-              qL[i] = std::uniform_real_distribution<double>(lm.samplingLower()[i], lm.samplingUpper()[i])(rng);
-            if (sys.liftRandom(qL, rng, ws, qF) != IkStatus::kSolved) continue;
-            VectorX full(sys.dof());
-            full << qL, qF;
-            if (sys.check(full, ws) != StateStatus::kValid) continue;
-            q = full;
-            return true;
-          }
-          return false;
-        };
+        auto sampleValid = [&](VectorX& q) { return sys.randomValidState(rng, ws, q, 2000000); };
         nlohmann::json qs = nlohmann::json::array();
         long rejected = 0;
         while (static_cast<int>(qs.size()) < count) {

@@ -116,6 +116,11 @@ class BimanualSystem {
   [[nodiscard]] IkStatus liftRandom(const Eigen::Ref<const VectorX>& q_L, std::mt19937_64& rng, SystemWorkspace& ws,
                                     VectorX& q_F) const;
 
+  /// A valid state drawn at random: leader uniform within its sampling bounds, follower by liftRandom, kept
+  /// when check() accepts it; up to `max_attempts` draws. False when none was found.
+  [[nodiscard]] bool randomValidState(std::mt19937_64& rng, SystemWorkspace& ws, VectorX& q,
+                                      long max_attempts = 20000) const;
+
   /// Validity of a state built by the chart (limits, singularity margin, collision). Does not recheck the
   /// residual (it holds by construction); use checkExternal for states from outside.
   [[nodiscard]] StateStatus check(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const;

@@ -17,6 +17,15 @@ inline void leaderDelta(const BimanualSystem& sys, const Eigen::Ref<const Vector
     d[i] = sys.wraps(i) ? wrapAngle(x) : x;
   }
 }
+/// Largest wrapped absolute difference of two full states (rad, infinity norm; continuous joints wrapped).
+inline double wrappedMaxAbs(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& a, const Eigen::Ref<const VectorX>& b) {
+  double m = 0.0;
+  for (int i = 0; i < a.size(); ++i) {
+    const double x = b[i] - a[i];
+    m = std::max(m, std::abs(sys.wraps(i) ? wrapAngle(x) : x));
+  }
+  return m;
+}
 /// Continuity of one step (both parts) under the bound of the settings.
 inline bool continuous(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& prev, const Eigen::Ref<const VectorX>& next,
                        const InterpolationSettings& s, double leader_bound) {
@@ -56,7 +65,20 @@ EdgeOutcome interpolate(const BimanualSystem& sys, const Eigen::Ref<const Vector
   VectorX q(n);
   VectorX q_L(nL);
   VectorX seed_F(nF);
-  auto predictFollower = [&](int k, int K) { seed_F = prev.tail(nF) + (end_F - prev.tail(nF)) / static_cast<double>(K - k + 1); };
+  // Corrector of step k of K for the leader configuration in q_L: follower predicted toward end_F, solved,
+  // checked; emits the state and advances `prev`. False when the step is refused (out.stop says why).
+  auto correct = [&](int k, int K) {
+    seed_F = prev.tail(nF) + (end_F - prev.tail(nF)) / static_cast<double>(K - k + 1);
+    const StateStatus st = interpolationStep(sys, prev, q_L, seed_F, s, ws, counters, q);
+    if (st != StateStatus::kValid) {
+      out.stop = st;
+      return false;
+    }
+    emit(static_cast<const VectorX&>(q));
+    ++out.steps_valid;
+    prev = q;
+    return true;
+  };
   if (s.mode == PredictorMode::kJoint) {
     const int K = std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / s.joint_step - 1e-9)));
     for (int k = 1; k <= K; ++k) {
@@ -65,15 +87,7 @@ EdgeOutcome interpolate(const BimanualSystem& sys, const Eigen::Ref<const Vector
         // land exactly on the target's leader coordinates (continuous joints keep the unwrapped walk)
         for (int i = 0; i < nL; ++i) q_L[i] = from[i] + d[i];
       }
-      predictFollower(k, K);
-      const StateStatus st = interpolationStep(sys, prev, q_L, seed_F, s, ws, counters, q);
-      if (st != StateStatus::kValid) {
-        out.stop = st;
-        return out;
-      }
-      emit(static_cast<const VectorX&>(q));
-      ++out.steps_valid;
-      prev = q;
+      if (!correct(k, K)) return out;
     }
   } else {
     // Cartesian predictor: interpolate the leader tool pose; the leader follows by warm IK.
@@ -102,25 +116,10 @@ EdgeOutcome interpolate(const BimanualSystem& sys, const Eigen::Ref<const Vector
         out.stop = StateStatus::kIkFailed;
         return out;
       }
-      predictFollower(k, K);
-      const StateStatus st = interpolationStep(sys, prev, q_L, seed_F, s, ws, counters, q);
-      if (st != StateStatus::kValid) {
-        out.stop = st;
-        return out;
-      }
-      emit(static_cast<const VectorX&>(q));
-      ++out.steps_valid;
-      prev = q;
+      if (!correct(k, K)) return out;
     }
   }
-  if (fraction >= 1.0) {
-    double err = 0.0;
-    for (int i = 0; i < n; ++i) {
-      const double x = prev[i] - to[i];
-      err = std::max(err, std::abs(sys.wraps(i) ? wrapAngle(x) : x));
-    }
-    out.reached = err <= s.reach_tolerance;
-  }
+  if (fraction >= 1.0) out.reached = detail::wrappedMaxAbs(sys, prev, to) <= s.reach_tolerance;
   return out;
 }
 

@@ -166,5 +166,9 @@ void unwrapPath(const BimanualSystem& sys, std::vector<VectorX>& path);
 /// Length of a path of full states in C-space: the sum of the 2-norms of consecutive wrapped differences
 /// (unweighted), as in the paper's tables.
 double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path);
+/// The same over path[first..last] (inclusive indices).
+double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path, std::size_t first, std::size_t last);
+/// Unweighted C-space distance of two full states (2-norm of the wrapped difference).
+double stateDistance(const BimanualSystem& sys, const VectorX& a, const VectorX& b);
 
 }  // namespace duet
