@@ -4,13 +4,18 @@
 // through window.duetViewer and the DOM. Also saves a screenshot.
 //
 // Usage: node test/viewer.test.mjs [data.json] [out.html] [--screenshot out.png] [--template tpl.html]
-//        node test/viewer.test.mjs --page page.html [--screenshot out.png]
+//        node test/viewer.test.mjs --page page.html [--trajectory trajectory.json] [--screenshot out.png]
 //   data.json     viewer data (default: test/sample_data.json)
 //   out.html      where the filled page is written (default: <tmp>/duet_viewer_test/viewer_test.html)
 //   --screenshot  PNG path (default: $DUET_VIEWER_SCREENSHOT, else viewer_screenshot.png next to the page)
 //   --template    use an already built template instead of building one
 //   --page        test an already filled page (e.g. written by the duet program) instead of filling one;
-//                 the expected counts are then read from the page's own data
+//                 the expected counts are then read from the page's own data. The template's own
+//                 robustness test (bare template, malformed data) is left to the sample-data run then,
+//                 unless --template is given
+//   --trajectory  the trajectory JSON the duet program wrote with the page: the expected plot series and
+//                 time span come from it instead (one series per joint name, two residual series), and
+//                 the page must show that trajectory (joint names, status, time span)
 // Environment: DUET_CHROMIUM = browser executable (default /usr/bin/chromium).
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -26,7 +31,12 @@ import { buildTemplateText, fillTemplate } from '../build.mjs';
 const here = path.dirname(fileURLToPath(import.meta.url));
 const { values: opts, positionals } = parseArgs({
   allowPositionals: true,
-  options: { screenshot: { type: 'string' }, template: { type: 'string' }, page: { type: 'string' } },
+  options: {
+    screenshot: { type: 'string' },
+    template: { type: 'string' },
+    page: { type: 'string' },
+    trajectory: { type: 'string' },
+  },
 });
 const dataPath = path.resolve(positionals[0] || path.join(here, 'sample_data.json'));
 const htmlPath = path.resolve(opts.page || positionals[1] || path.join(os.tmpdir(), 'duet_viewer_test', 'viewer_test.html'));
@@ -47,13 +57,16 @@ const kLaunchArgs = [
 let browser;
 let page;
 let data;
+let trajectory = null; // --trajectory: the exported trajectory JSON (duet-trajectory-1)
 let templateText;
 const consoleErrors = [];
 const foreignRequests = [];
 
 before(async () => {
   assert.ok(existsSync(chromiumPath), `no browser at ${chromiumPath} (set DUET_CHROMIUM)`);
-  templateText = opts.template ? await readFile(opts.template, 'utf8') : await buildTemplateText();
+  if (opts.trajectory) trajectory = JSON.parse(await readFile(opts.trajectory, 'utf8'));
+  if (opts.template) templateText = await readFile(opts.template, 'utf8');
+  else if (!opts.page) templateText = await buildTemplateText();
   if (!opts.page) {
     const jsonText = await readFile(dataPath, 'utf8');
     data = JSON.parse(jsonText);
@@ -145,15 +158,43 @@ test('clicking a plot seeks to that time and moves the scrubber', async () => {
   assert.ok(Math.abs(after.t - after.s) < 1e-9);
 });
 
-test('the plots have one series per joint and two residual series', async () => {
+// Expected plot series: from the trajectory JSON when given (what the program exported), else from the
+// page's own data.
+function expectedSeries() {
+  if (trajectory) {
+    const nj = trajectory.joint_names.length;
+    const has = (key) => Array.isArray(trajectory[key]) && trajectory[key].length > 0;
+    const nres = ['max_residual_position_m', 'max_residual_rotation_rad'].filter((k) => k in trajectory).length;
+    return { positions: has('positions') ? nj : 0, velocities: has('velocities') ? nj : 0, accelerations: has('accelerations') ? nj : 0, residual: nres };
+  }
   const p = data.plots || {};
   const nj = Array.isArray(p.joint_names) ? p.joint_names.length : 0;
-  const count = (n) => page.evaluate((name) => window.duetViewer.seriesCount(name), n);
-  for (const key of ['positions', 'velocities', 'accelerations']) {
-    assert.equal(await count(key), p[key] ? nj : 0, key);
-  }
   const nres = (p.residual_position ? 1 : 0) + (p.residual_rotation ? 1 : 0);
-  assert.equal(await count('residual'), nres);
+  return { positions: p.positions ? nj : 0, velocities: p.velocities ? nj : 0, accelerations: p.accelerations ? nj : 0, residual: nres };
+}
+
+test('the plots have one series per joint and two residual series', async () => {
+  const expected = expectedSeries();
+  const count = (n) => page.evaluate((name) => window.duetViewer.seriesCount(name), n);
+  for (const [key, n] of Object.entries(expected)) assert.equal(await count(key), n, key);
+  if (trajectory) assert.ok(expected.positions > 0 && expected.residual === 2, 'the trajectory JSON has joints and residuals');
+});
+
+test('the page shows the trajectory it was exported with', { skip: !opts.trajectory && 'no --trajectory given' }, async () => {
+  const p = data.plots || {};
+  assert.deepEqual(p.joint_names, trajectory.joint_names, 'joint names and their order');
+  assert.equal(data.summary.status, trajectory.status, 'status');
+  assert.equal(data.summary.setup, trajectory.setup, 'setup');
+  assert.equal(data.summary.constraint, trajectory.constraint, 'constraint');
+  const [t0, t1] = await page.evaluate(() => window.duetViewer.duration());
+  const times = trajectory.time;
+  const tol = 1e-6 * (1 + Math.abs(times[times.length - 1]));
+  assert.ok(Math.abs(t0 - times[0]) <= tol && Math.abs(t1 - times[times.length - 1]) <= tol,
+    `time span [${t0}, ${t1}] vs the trajectory's [${times[0]}, ${times[times.length - 1]}]`);
+  assert.ok(Math.abs(t1 - trajectory.duration_s) <= tol, 'duration');
+  // Every joint of the trajectory moves some bodies: the leader and follower arms both have moving bodies.
+  const groups = new Set(data.bodies.map((b) => b.group));
+  for (const g of ['leader', 'follower', 'object']) assert.ok(groups.has(g), `bodies of group ${g}`);
 });
 
 test('the screenshot is not blank', async () => {
@@ -190,7 +231,7 @@ test('the screenshot is not blank', async () => {
   assert.deepEqual(consoleErrors, [], 'no console errors during the whole run');
 });
 
-test('the bare template and partial or malformed data load without errors', async () => {
+test('the bare template and partial or malformed data load without errors', { skip: Boolean(opts.page && !opts.template) && 'a --page run without --template' }, async () => {
   const body = { name: 'b</script>', group: 'leader', shapes: [{ type: 'box', size: [0.1, 0.1, 0.1] }] };
   const cases = {
     bare: null,

@@ -1,0 +1,21 @@
+# ctest fixture of viewer_demo_browser: runs `duet demo` into a fresh directory and checks that it wrote a
+# verified trajectory and its viewer page, so the browser test never sees a page left by an earlier run.
+# Usage: cmake -DDUET=<duet program> -DOUT=<directory> [-DTEMPLATE=<viewer template>] -P run_demo.cmake
+foreach(var DUET OUT)
+  if(NOT DEFINED ${var})
+    message(FATAL_ERROR "run_demo.cmake: -D${var}=... is required")
+  endif()
+endforeach()
+file(REMOVE_RECURSE "${OUT}")
+if(DEFINED TEMPLATE)
+  set(ENV{DUET_VIEWER_TEMPLATE} "${TEMPLATE}")
+endif()
+execute_process(COMMAND "${DUET}" demo --out "${OUT}" RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "duet demo exited with ${rc} (0 = verified trajectory)")
+endif()
+foreach(file trajectory.json trajectory.csv trajectory.html)
+  if(NOT EXISTS "${OUT}/${file}")
+    message(FATAL_ERROR "duet demo did not write ${OUT}/${file}")
+  endif()
+endforeach()
