@@ -17,6 +17,7 @@ option(DUET_BUILD_TOOLS "Build the duet command-line program" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(DuetModule)
+include(DuetSanitizers)  # DUET_SANITIZE, DUET_FUZZ (docs/reliability.md)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
@@ -46,6 +47,9 @@ if(DUET_BUILD_TESTS)
 endif()
 if(DUET_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(DUET_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 include(DuetInstall)
