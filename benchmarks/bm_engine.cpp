@@ -2,10 +2,14 @@
 // median planning time and the success rate as counters. BM_Pipeline/iiwa_shelves/<query>: the whole
 // pipeline (plan, shortcut, retime, 1 kHz samples, verification), same layout.
 // BM_InterpolationStep/<setup>: one predictor-corrector step with its validity check.
+// BM_Simplify/iiwa_shelves/<query>: the pipeline's shortcutting (Pipeline::simplify, default attempts) on the
+// unwrapped raw planner path of the query (seed 1); a fresh pipeline per iteration (untimed) and no wall-time
+// budget (shortcut attempts only), so every iteration makes the same attempts whatever the machine's load.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -113,6 +117,43 @@ void bmInterpolationStep(benchmark::State& state, const char* setup, const char*
   state.counters["valid_fraction"] = n ? static_cast<double>(valid) / n : 0.0;
 }
 
+void bmSimplify(benchmark::State& state, const char* from, const char* to) {
+  const duet::Problem& p = iiwa();
+  duet::PlannerSettings ps;
+  ps.seed = 1;
+  ps.time_limit = 10.0;
+  duet::RrtConnectPlanner planner(p.system, ps);
+  const auto plan = planner.plan(key(p, from), key(p, to));
+  if (plan.status != duet::PlanStatus::kSolved) {
+    state.SkipWithError("planning failed");
+    return;
+  }
+  std::vector<duet::VectorX> raw = plan.path;
+  duet::unwrapPath(*p.system, raw);
+  const double raw_length = duet::pathLength(*p.system, raw);
+  duet::PipelineSettings settings;
+  settings.planner = ps;
+  settings.shortcut_time_limit = std::numeric_limits<double>::infinity();
+  std::vector<duet::VectorX> path;
+  int shortcuts = 0;
+  double length = raw_length;
+  for (auto _ : state) {
+    state.PauseTiming();
+    duet::Pipeline pipe(p, settings);
+    path = raw;
+    state.ResumeTiming();
+    shortcuts = pipe.simplify(path);
+    benchmark::DoNotOptimize(path.data());
+    state.PauseTiming();
+    length = duet::pathLength(*p.system, path);
+    state.ResumeTiming();
+  }
+  state.counters["raw_states"] = static_cast<double>(raw.size());
+  state.counters["states"] = static_cast<double>(path.size());
+  state.counters["shortcuts"] = shortcuts;
+  state.counters["length_ratio"] = raw_length > 0.0 ? length / raw_length : 1.0;
+}
+
 int registerAll() {
   const std::pair<const char*, const char*> queries[] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
   const char* names[] = {"top_to_middle", "middle_to_bottom", "bottom_to_top"};
@@ -123,6 +164,9 @@ int registerAll() {
     benchmark::RegisterBenchmark((std::string("BM_Pipeline/iiwa_shelves/") + names[i]).c_str(), bmPlan,
                                  queries[i].first, queries[i].second, true)
         ->Iterations(1)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark((std::string("BM_Simplify/iiwa_shelves/") + names[i]).c_str(), bmSimplify,
+                                 queries[i].first, queries[i].second)
+        ->Unit(benchmark::kMillisecond);
   }
   benchmark::RegisterBenchmark("BM_InterpolationStep/dual_iiwa14_shelves", bmInterpolationStep, "dual_iiwa14_shelves", "iiwa_shelves");
   benchmark::RegisterBenchmark("BM_InterpolationStep/dual_gen3", bmInterpolationStep, "dual_gen3", "gen3_sparse");
