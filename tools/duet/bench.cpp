@@ -1,15 +1,24 @@
 // Benchmarks of the duet program (`duet bench iiwa-shelves`, `duet bench platforms`) and the query generator.
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
+#include <limits>
+#include <map>
 #include <mutex>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "commands.hpp"
+#include "duet/engine/naive_baseline.hpp"
 #include "duet/kinematics/lie.hpp"
 #include "query.hpp"
 
@@ -317,7 +326,223 @@ int genQueries(const GenQueriesOptions& opt, const std::string& robots_dir) {
 // ---------------------------------------------------------------------------------------------------------------
 // Platforms (Table II)
 
+namespace {
+
+/// The rows of a cell: duet (simplification as configured), duet without simplification (--ablation), and the
+/// paper's naive baseline (--baseline).
+enum class Method { kDuet, kDuetNoSimplify, kBaseline };
+
+const char* methodName(Method m) {
+  switch (m) {
+    case Method::kDuet: return "duet";
+    case Method::kDuetNoSimplify: return "duet, no simplification";
+    case Method::kBaseline: return "naive baseline";
+  }
+  return "?";
+}
+
+/// Key in the JSON and planner name in the OMPL log.
+const char* methodKey(Method m) {
+  switch (m) {
+    case Method::kDuet: return "duet";
+    case Method::kDuetNoSimplify: return "duet_no_simplify";
+    case Method::kBaseline: return "naive_baseline";
+  }
+  return "?";
+}
+
+/// Outcomes of one run, the enum of the OMPL log ("duet_outcome"); index 0 = verified.
+constexpr const char* kOutcomes[] = {"verified",         "timeout",          "endpoint",           "planning failed",
+                                     "discontinuity",    "retiming failed",  "residual violated",  "limit violated",
+                                     "collision",        "follower jump",    "follower unreachable", "follower collision",
+                                     "goal branch mismatch"};
+
+int outcomeIndex(const std::string& name) {
+  for (std::size_t i = 0; i < std::size(kOutcomes); ++i)
+    if (name == kOutcomes[i]) return static_cast<int>(i);
+  return 3;  // planning failed
+}
+
+/// Baseline failure classes counted per cell (failureClass() of the engine, plus "pipeline": a baseline path
+/// that the retiming/verification pipeline rejected).
+constexpr const char* kBaselineFailures[] = {"jump", "unreachable", "collision", "timeout", "branch", "endpoint", "pipeline"};
+
+struct RunRecord {
+  bool solved = false;    ///< the planner (baseline: leader planning and follower pass) returned a path
+  bool verified = false;  ///< the pipeline verified the trajectory
+  std::string status;     ///< pipeline status, or the baseline's status
+  std::string outcome = "planning failed";  ///< one of kOutcomes
+  std::string failure;    ///< baseline failure class ("" when verified or not a baseline run)
+  std::string message;
+  double t_plan = std::nan(""), t_pipe = std::nan(""), t_simplify = std::nan("");
+  double length = std::nan(""), raw_length = std::nan(""), duration = std::nan("");
+  std::uint64_t hash = 0;  ///< FNV-1a of the verified trajectory's positions (0 = none)
+  std::uint64_t iterations = 0;
+  std::size_t nodes = 0;
+  int failure_index = -1;
+};
+
+/// 64-bit FNV-1a over raw bytes.
+std::uint64_t fnv1a(const void* data, std::size_t bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < bytes; ++i) {
+    h ^= p[i];
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+std::string hex64(std::uint64_t h) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string pipelineOutcome(const PipelineResult& r) {
+  switch (r.status) {
+    case PipelineStatus::kVerified: return "verified";
+    case PipelineStatus::kPlanningFailed:
+      switch (r.plan.status) {
+        case PlanStatus::kTimeout:
+        case PlanStatus::kCancelled:
+        case PlanStatus::kIterationLimit:
+        case PlanStatus::kNodeLimit: return "timeout";
+        case PlanStatus::kInvalidStart:
+        case PlanStatus::kInvalidGoal:
+        case PlanStatus::kNoStartPreimage:
+        case PlanStatus::kNoGoalPreimage:
+        case PlanStatus::kInvalidInput: return "endpoint";
+        case PlanStatus::kSolved: return "planning failed";
+      }
+      return "planning failed";
+    case PipelineStatus::kDiscontinuity: return "discontinuity";
+    case PipelineStatus::kRetimingFailed: return "retiming failed";
+    case PipelineStatus::kResidualViolated: return "residual violated";
+    case PipelineStatus::kLimitViolated: return "limit violated";
+    case PipelineStatus::kCollision: return "collision";
+  }
+  return "planning failed";
+}
+
+// Fills the pipeline part of a record (times are set by the caller where the planning was done elsewhere).
+void recordPipeline(const PipelineResult& r, RunRecord& rec) {
+  rec.verified = r.status == PipelineStatus::kVerified;
+  rec.status = to_string(r.status);
+  rec.outcome = pipelineOutcome(r);
+  rec.message = r.message;
+  rec.length = r.length;
+  rec.raw_length = r.raw_length;
+  rec.duration = r.duration;
+  rec.t_simplify = r.times.simplify;
+  if (rec.verified) {
+    const Eigen::MatrixXd& q = r.trajectory.q;
+    rec.hash = fnv1a(q.data(), sizeof(double) * static_cast<std::size_t>(q.size()));
+  }
+}
+
+RunRecord runDuet(const Problem& problem, const PipelineSettings& settings, const Query& q) {
+  Pipeline pipe(problem, settings);
+  const PipelineResult r = pipe.run(makeEndpoint(q.start), makeEndpoint(q.goal));
+  RunRecord rec;
+  rec.solved = r.plan.status == PlanStatus::kSolved;
+  recordPipeline(r, rec);
+  rec.t_plan = r.times.plan;
+  rec.t_pipe = r.times.total;
+  rec.iterations = r.plan.stats.iterations;
+  rec.nodes = r.plan.stats.start_tree + r.plan.stats.goal_tree;
+  return rec;
+}
+
+RunRecord runBaseline(const Problem& problem, const PipelineSettings& settings, const Query& q) {
+  NaiveBaselinePlanner baseline(problem.system, settings.planner);
+  const BaselineResult b = baseline.plan(makeEndpoint(q.start), makeEndpoint(q.goal));
+  RunRecord rec;
+  rec.t_plan = b.stats.time_total;
+  rec.t_pipe = b.stats.time_total;
+  rec.iterations = b.stats.iterations;
+  rec.nodes = b.stats.start_tree + b.stats.goal_tree;
+  rec.failure_index = b.failure_index;
+  if (b.status != BaselineStatus::kSolved) {
+    rec.status = to_string(b.status);
+    rec.failure = failureClass(b.status);
+    rec.outcome = rec.failure == "timeout" ? "timeout" : rec.failure == "endpoint" ? "endpoint" : to_string(b.status);
+    rec.message = b.message;
+    return rec;
+  }
+  rec.solved = true;
+  Pipeline pipe(problem, settings);
+  const PipelineResult r = pipe.process(b.path);
+  recordPipeline(r, rec);
+  rec.raw_length = pathLength(*problem.system, b.path);
+  rec.t_pipe = b.stats.time_total + r.times.total;
+  if (!rec.verified) {
+    rec.failure = "pipeline";
+    rec.status = "pipeline: " + rec.status;
+  }
+  return rec;
+}
+
+/// Aggregates of one row (method) of a cell, over its verified runs.
+struct RowSummary {
+  int n = 0, verified = 0;
+  std::vector<double> t_plan, length, t_pipe;
+  std::map<std::string, int> failures;  // baseline failure classes
+  [[nodiscard]] double psr() const { return n ? 100.0 * verified / n : std::nan(""); }
+};
+
+RowSummary summarize(const std::vector<RunRecord>& runs) {
+  RowSummary s;
+  s.n = static_cast<int>(runs.size());
+  for (const RunRecord& r : runs) {
+    if (!r.failure.empty()) ++s.failures[r.failure];
+    if (!r.verified) continue;
+    ++s.verified;
+    s.t_plan.push_back(r.t_plan);
+    s.length.push_back(r.length);
+    s.t_pipe.push_back(r.t_pipe);
+  }
+  return s;
+}
+
+nlohmann::json summaryJson(const RowSummary& s) {
+  return {{"n", s.n},
+          {"verified", s.verified},
+          {"psr", num(s.psr())},
+          {"t_plan_mean_s", num(mean(s.t_plan))},
+          {"t_plan_median_s", num(median(s.t_plan))},
+          {"length_mean", num(mean(s.length))},
+          {"t_pipe_mean_s", num(mean(s.t_pipe))},
+          {"t_pipe_median_s", num(median(s.t_pipe))},
+          {"t_pipe_p95_s", num(percentile(s.t_pipe, 0.95))}};
+}
+
+nlohmann::json runJson(const RunRecord& r, int query) {
+  nlohmann::json j = {{"query", query},         {"status", r.status},          {"outcome", r.outcome},
+                      {"t_plan_s", num(r.t_plan)}, {"t_pipe_s", num(r.t_pipe)}, {"length", num(r.length)},
+                      {"raw_length", num(r.raw_length)}, {"duration_s", num(r.duration)},
+                      {"hash", r.hash ? nlohmann::json("fnv1a64:" + hex64(r.hash)) : nlohmann::json(nullptr)}};
+  if (!r.failure.empty()) j["failure"] = r.failure;
+  if (r.failure_index >= 0) j["failure_index"] = r.failure_index;
+  if (!r.verified && !r.message.empty()) j["message"] = r.message;
+  return j;
+}
+
+std::string hostName() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0 || buf[0] == '\0') return "unknown-host";
+  std::string h(buf);
+  std::replace(h.begin(), h.end(), ' ', '_');
+  return h;
+}
+
+std::string logValue(double v) { return std::isfinite(v) ? fmt(v, 6) : std::string(); }
+
+}  // namespace
+
 int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_dir) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const std::time_t date = std::time(nullptr);
   const std::filesystem::path robots(robots_dir);
   const std::string file = opt.queries_file.empty() ? (robots / "queries" / "platforms.json").string() : opt.queries_file;
   auto qs = JsonReader::parseFile(file);
@@ -327,11 +552,14 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
   }
   auto paper = paperResults(robots_dir);
   JsonReader rd(file);
+  std::vector<Method> methods = {Method::kDuet};
+  if (opt.ablation && !opt.no_simplify) methods.push_back(Method::kDuetNoSimplify);
+  if (opt.baseline) methods.push_back(Method::kBaseline);
   struct Cell {
     std::string platform, scene_kind, constraint;
     Problem problem;
     std::vector<std::pair<Query, int>> queries;  // query, index in the set
-    std::vector<PipelineResult> results;
+    std::vector<std::vector<RunRecord>> results;  // [method][query]
   };
   std::vector<Cell> cells;
   try {
@@ -344,13 +572,20 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       cell.scene_kind = rd.string(cj, "scene_kind", path);
       cell.constraint = rd.string(cj, "constraint", path);
       const std::string tag = cell.platform + "/" + cell.scene_kind + "/" + cell.constraint;
-      if (!opt.only.empty() && tag.find(opt.only) == std::string::npos) continue;
+      if (!opt.only.empty()) {
+        // A comma-separated list of substrings: the cell runs when any of them occurs in its tag.
+        bool match = false;
+        std::stringstream list(opt.only);
+        for (std::string item; std::getline(list, item, ',');) match = match || (!item.empty() && tag.find(item) != std::string::npos);
+        if (!match) continue;
+      }
       Query base;
       base.setup_file = resolveQueryPath(rd, rd.string(cj, "setup", path), robots_dir);
       base.scene_file = resolveQueryPath(rd, rd.string(cj, "scene", path), robots_dir);
       base.constraint = cell.constraint;
       base.time_limit = opt.time_limit;
       base.preimages = opt.preimages;
+      base.simplify = !opt.no_simplify;
       auto p = makeProblem(base);
       if (!p.ok()) {
         std::cerr << "duet: " << p.error().describe() << "\n";
@@ -379,7 +614,7 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
         }
         cell.queries.emplace_back(std::move(q), k);
       }
-      cell.results.resize(cell.queries.size());
+      cell.results.assign(methods.size(), std::vector<RunRecord>(cell.queries.size()));
       cells.push_back(std::move(cell));
     }
   } catch (const JsonFieldError& e) {
@@ -387,10 +622,14 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
     return kExitBadInput;
   }
 
-  // Work list over all cells; threads take the next job.
-  std::vector<std::pair<std::size_t, std::size_t>> jobs;
+  // Work list over all cells and rows; threads take the next job.
+  struct Job {
+    std::size_t cell, query, method;
+  };
+  std::vector<Job> jobs;
   for (std::size_t c = 0; c < cells.size(); ++c)
-    for (std::size_t k = 0; k < cells[c].queries.size(); ++k) jobs.emplace_back(c, k);
+    for (std::size_t k = 0; k < cells[c].queries.size(); ++k)
+      for (std::size_t m = 0; m < methods.size(); ++m) jobs.push_back({c, k, m});
   std::atomic<std::size_t> next{0};
   std::mutex print;
   std::size_t done = 0;
@@ -398,80 +637,197 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
     for (;;) {
       const std::size_t j = next.fetch_add(1);
       if (j >= jobs.size()) return;
-      Cell& cell = cells[jobs[j].first];
-      const Query& q = cell.queries[jobs[j].second].first;
-      Pipeline pipe(cell.problem, makeSettings(q));
-      PipelineResult r = pipe.run(makeEndpoint(q.start), makeEndpoint(q.goal));
-      r.trajectory = {};  // keep memory small
+      const Job job = jobs[j];
+      Cell& cell = cells[job.cell];
+      const Query& q = cell.queries[job.query].first;
+      const Method method = methods[job.method];
+      PipelineSettings settings = makeSettings(q);
+      if (method == Method::kDuetNoSimplify) settings.simplify = false;
+      // Results independent of machine load: shortcutting bounded by its attempt count only.
+      if (opt.deterministic) settings.shortcut_time_limit = std::numeric_limits<double>::infinity();
+      RunRecord rec = method == Method::kBaseline ? runBaseline(cell.problem, settings, q) : runDuet(cell.problem, settings, q);
       {
         std::lock_guard<std::mutex> lock(print);
         ++done;
-        std::cerr << "[" << done << "/" << jobs.size() << "] " << cell.platform << "/" << cell.scene_kind << "/"
-                  << cell.constraint << " #" << cell.queries[jobs[j].second].second << ": " << to_string(r.status)
-                  << " plan " << fmt(r.times.plan, 3) << " s, pipeline " << fmt(r.times.total, 3) << " s\n";
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+        const double eta = elapsed / static_cast<double>(done) * static_cast<double>(jobs.size() - done);
+        std::cerr << "[" << done << "/" << jobs.size() << " " << fmt(100.0 * static_cast<double>(done) / static_cast<double>(jobs.size()), 0)
+                  << "%, ETA " << fmt(eta, 0) << " s] " << cell.platform << "/" << cell.scene_kind << "/"
+                  << cell.constraint << " #" << cell.queries[job.query].second << " " << methodName(method) << ": "
+                  << rec.status << " plan " << fmt(rec.t_plan, 3) << " s, pipeline " << fmt(rec.t_pipe, 3) << " s\n";
       }
-      cell.results[jobs[j].second] = std::move(r);
+      cell.results[job.method][job.query] = std::move(rec);
     }
   };
   std::vector<std::thread> pool;
   for (int t = 0; t < std::max(1, opt.threads); ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
+  const double total_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
   const std::string machine = machineName();
   std::cout << "## platforms (Table II layout)" << (opt.quick ? " --quick (3 queries per cell)" : "") << ", time limit "
             << opt.time_limit << " s, " << (opt.from_poses ? "from poses" : "from configurations") << ", threads "
-            << opt.threads << "\n\nmachine: " << machine << "\n\n";
-  std::cout << "| platform | T | scene | n | PSR % | t_plan mean [s] | t_plan median | length mean | t_pipe mean | "
+            << opt.threads << (opt.no_simplify ? ", simplification off" : "") << "\n\nmachine: " << machine << "\n\n";
+  std::cout << "| platform | T | scene | planner | n | PSR % | t_plan mean [s] | t_plan median | length mean | t_pipe mean | "
                "t_pipe median | t_pipe p95 | paper PSR | paper t_plan | paper length | paper t_pipe |\n";
-  std::cout << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::cout << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json out_cells = nlohmann::json::array();
   int total_ok = 0, total = 0;
+  std::vector<std::string> below_floor;
+  std::vector<std::pair<double, double>> ablation_pipe, ablation_length;  // (simplified, not simplified) per query
   for (const Cell& cell : cells) {
-    std::vector<double> tp, len, tpipe;
-    nlohmann::json runs = nlohmann::json::array();
-    for (std::size_t k = 0; k < cell.results.size(); ++k) {
-      const PipelineResult& r = cell.results[k];
-      runs.push_back({{"query", cell.queries[k].second}, {"status", to_string(r.status)}, {"t_plan_s", r.times.plan},
-                      {"t_pipe_s", r.times.total}, {"length", r.length}, {"duration_s", r.duration}});
-      if (r.status != PipelineStatus::kVerified) continue;
-      tp.push_back(r.times.plan);
-      len.push_back(r.length);
-      tpipe.push_back(r.times.total);
-    }
-    const int n = static_cast<int>(cell.results.size());
-    total += n;
-    total_ok += static_cast<int>(tp.size());
-    const double psr = n ? 100.0 * static_cast<double>(tp.size()) / n : std::nan("");
-    std::string paper_cols = "– | – | – | –";
-    if (paper.ok()) {
-      const auto& pj = paper.value();
-      if (pj.contains("kinova_ur5") && pj["kinova_ur5"].contains(cell.platform) &&
-          pj["kinova_ur5"][cell.platform].contains(cell.constraint)) {
-        const auto& v = pj["kinova_ur5"][cell.platform][cell.constraint]["ours"][cell.scene_kind];
-        paper_cols = fmtJson(v[0], 1) + " | " + fmtJson(v[1]) + " | " + fmtJson(v[2], 1) + " | " + fmtJson(v[3]);
+    nlohmann::json cj = {{"platform", cell.platform}, {"scene", cell.scene_kind}, {"constraint", cell.constraint}};
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+      const Method method = methods[m];
+      const RowSummary s = summarize(cell.results[m]);
+      std::string paper_cols = "– | – | – | –";
+      const char* paper_key = method == Method::kDuet ? (opt.no_simplify ? nullptr : "ours")
+                              : method == Method::kBaseline ? "baseline"
+                                                            : nullptr;
+      if (paper.ok() && paper_key) {
+        const auto& pj = paper.value();
+        if (pj.contains("kinova_ur5") && pj["kinova_ur5"].contains(cell.platform) &&
+            pj["kinova_ur5"][cell.platform].contains(cell.constraint) &&
+            pj["kinova_ur5"][cell.platform][cell.constraint].contains(paper_key)) {
+          const auto& v = pj["kinova_ur5"][cell.platform][cell.constraint][paper_key][cell.scene_kind];
+          paper_cols = fmtJson(v[0], 1) + " | " + fmtJson(v[1]) + " | " + fmtJson(v[2], 1) + " | " + fmtJson(v[3]);
+        }
+      }
+      std::cout << "| " << cell.platform << " | " << cell.constraint << " | " << cell.scene_kind << " | "
+                << (method == Method::kDuet ? "**duet**" : methodName(method)) << " | " << s.n << " | "
+                << fmt(s.psr(), 1) << " | " << fmt(mean(s.t_plan), 3) << " | " << fmt(median(s.t_plan), 3) << " | "
+                << fmt(mean(s.length), 1) << " | " << fmt(mean(s.t_pipe), 3) << " | " << fmt(median(s.t_pipe), 3)
+                << " | " << fmt(percentile(s.t_pipe, 0.95), 3) << " | " << paper_cols << " |\n";
+      nlohmann::json runs = nlohmann::json::array();
+      for (std::size_t k = 0; k < cell.results[m].size(); ++k)
+        runs.push_back(runJson(cell.results[m][k], cell.queries[k].second));
+      nlohmann::json sj = summaryJson(s);
+      if (method == Method::kBaseline) {
+        nlohmann::json f = nlohmann::json::object();
+        for (const char* c : kBaselineFailures) f[c] = s.failures.count(c) ? s.failures.at(c) : 0;
+        sj["failures"] = f;
+      }
+      sj["runs"] = std::move(runs);
+      if (method == Method::kDuet) {
+        // The duet row stays at the cell level (the layout before the other rows existed).
+        for (auto& [key, value] : sj.items()) cj[key] = value;
+        total += s.n;
+        total_ok += s.verified;
+        if (opt.min_cell_success > 0.0 && s.n > 0 && s.psr() / 100.0 + 1e-12 < opt.min_cell_success)
+          below_floor.push_back(cell.platform + "/" + cell.scene_kind + "/" + cell.constraint + " (PSR " +
+                                fmt(s.psr(), 1) + " %)");
+      } else {
+        cj["planners"][methodKey(method)] = std::move(sj);
+      }
+      if (method == Method::kDuetNoSimplify) {
+        for (std::size_t k = 0; k < cell.results[m].size(); ++k) {
+          const RunRecord& on = cell.results[0][k];
+          const RunRecord& off = cell.results[m][k];
+          if (!on.verified || !off.verified) continue;
+          ablation_pipe.emplace_back(on.t_pipe, off.t_pipe);
+          ablation_length.emplace_back(on.length, off.length);
+        }
       }
     }
-    std::cout << "| " << cell.platform << " | " << cell.constraint << " | " << cell.scene_kind << " | " << n << " | "
-              << fmt(psr, 1) << " | " << fmt(mean(tp), 3) << " | " << fmt(median(tp), 3) << " | " << fmt(mean(len), 1)
-              << " | " << fmt(mean(tpipe), 3) << " | " << fmt(median(tpipe), 3) << " | " << fmt(percentile(tpipe, 0.95), 3)
-              << " | " << paper_cols << " |\n";
-    out_cells.push_back({{"platform", cell.platform}, {"scene", cell.scene_kind}, {"constraint", cell.constraint},
-                         {"n", n}, {"psr", num(psr)}, {"t_plan_mean_s", num(mean(tp))},
-                         {"t_plan_median_s", num(median(tp))}, {"length_mean", num(mean(len))},
-                         {"t_pipe_mean_s", num(mean(tpipe))}, {"t_pipe_median_s", num(median(tpipe))},
-                         {"t_pipe_p95_s", num(percentile(tpipe, 0.95))}, {"runs", std::move(runs)}});
+    out_cells.push_back(std::move(cj));
   }
   std::cout << "\npaper columns: the reference paper's Table II (100/30 queries per cell, 120 s limit, i7-11800H); "
                "t_plan and t_pipe there are means.\n";
+  if (opt.baseline) {
+    const std::size_t b = static_cast<std::size_t>(std::find(methods.begin(), methods.end(), Method::kBaseline) - methods.begin());
+    std::cout << "\nnaive baseline failures (leader planned alone, follower by IK along the path):\n\n"
+                 "| platform | T | scene | n | verified | jump | unreachable | collision | timeout | branch | endpoint | "
+                 "pipeline |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const Cell& cell : cells) {
+      const RowSummary s = summarize(cell.results[b]);
+      std::cout << "| " << cell.platform << " | " << cell.constraint << " | " << cell.scene_kind << " | " << s.n << " | "
+                << s.verified;
+      for (const char* c : kBaselineFailures) std::cout << " | " << (s.failures.count(c) ? s.failures.at(c) : 0);
+      std::cout << " |\n";
+    }
+  }
+  nlohmann::json ablation = nullptr;
+  if (!ablation_pipe.empty()) {
+    double on_p = 0, off_p = 0, on_l = 0, off_l = 0;
+    for (const auto& [a, b] : ablation_pipe) on_p += a, off_p += b;
+    for (const auto& [a, b] : ablation_length) on_l += a, off_l += b;
+    const double dp = 100.0 * (off_p / on_p - 1.0), dl = 100.0 * (off_l / on_l - 1.0);
+    std::cout << "\nablation, simplification off vs on over the " << ablation_pipe.size()
+              << " queries verified by both: mean t_pipe " << (dp >= 0 ? "+" : "") << fmt(dp, 1) << " %, mean length "
+              << (dl >= 0 ? "+" : "") << fmt(dl, 1) << " % (paper: -20 % t_pipe, +32 % length)\n";
+    ablation = {{"paired_queries", ablation_pipe.size()}, {"t_pipe_change_percent", num(dp)},
+                {"length_change_percent", num(dl)}};
+  }
   const double rate = total ? static_cast<double>(total_ok) / total : 0.0;
-  std::cout << "overall verified " << total_ok << "/" << total << "\n";
+  std::cout << "\noverall duet verified " << total_ok << "/" << total << "\n";
   if (!opt.json_file.empty()) {
-    const nlohmann::json j = {{"benchmark", "platforms"}, {"machine", machine}, {"quick", opt.quick},
-                              {"time_limit_s", opt.time_limit}, {"from_poses", opt.from_poses},
-                              {"shard", std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count)},
-                              {"cells", std::move(out_cells)}};
+    nlohmann::json j = {{"benchmark", "platforms"}, {"machine", machine}, {"quick", opt.quick},
+                        {"time_limit_s", opt.time_limit}, {"from_poses", opt.from_poses},
+                        {"simplify", !opt.no_simplify}, {"deterministic", opt.deterministic},
+                        {"shard", std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count)},
+                        {"cells", std::move(out_cells)}};
+    if (!ablation.is_null()) j["ablation"] = ablation;
     if (!writeJson(opt.json_file, j)) return kExitBadInput;
   }
+  if (!opt.ompl_log_dir.empty()) {
+    // One experiment per cell and file: the OMPL statistics script reads one experiment per log file.
+    std::error_code ec;
+    std::filesystem::create_directories(opt.ompl_log_dir, ec);
+    char when[64];
+    std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%S", std::localtime(&date));
+    const std::string host = hostName();
+    for (const Cell& cell : cells) {
+      const std::string name = cell.platform + "_" + cell.scene_kind + "_" + cell.constraint;
+      std::ostringstream os;
+      os << "duet version 0.1.0\n"
+         << "Experiment " << name << "\n"
+         << "Running on " << host << "\n"
+         << "Starting at " << when << "\n"
+         << "<<<|\nduet bench platforms: " << cell.platform << " / scene " << cell.scene_kind << " / constraint "
+         << cell.constraint << "; queries " << file << "; " << (opt.from_poses ? "from poses" : "from configurations")
+         << ", " << opt.preimages << " preimages, simplification " << (opt.no_simplify ? "off" : "on") << "; shard "
+         << opt.shard_index << "/" << opt.shard_count << "\n|>>>\n"
+         << "<<<|\n" << machine << "\n|>>>\n"
+         << "1 is the random seed\n"
+         << opt.time_limit << " seconds per run\n"
+         << "0 MB per run\n"
+         << cell.queries.size() << " runs per planner\n"
+         << total_time << " seconds spent to collect the data\n"
+         << "1 enum types\nduet_outcome";
+      for (const char* o : kOutcomes) os << "|" << o;
+      os << "\n" << methods.size() << " planners\n";
+      for (std::size_t m = 0; m < methods.size(); ++m) {
+        os << methodKey(methods[m]) << "\n0 common properties\n";
+        const char* props[] = {"time REAL",          "solved BOOLEAN",        "verified BOOLEAN",
+                               "duet_outcome ENUM",  "pipeline time REAL",    "simplification time REAL",
+                               "solution length REAL", "simplified solution length REAL", "trajectory duration REAL",
+                               "graph states INTEGER", "iterations INTEGER",  "query INTEGER",
+                               "seed INTEGER"};
+        os << std::size(props) << " properties for each run\n";
+        for (const char* p : props) os << p << "\n";
+        os << cell.results[m].size() << " runs\n";
+        for (std::size_t k = 0; k < cell.results[m].size(); ++k) {
+          const RunRecord& r = cell.results[m][k];
+          os << logValue(r.t_plan) << "; " << (r.solved ? 1 : 0) << "; " << (r.verified ? 1 : 0) << "; "
+             << outcomeIndex(r.outcome) << "; " << logValue(r.t_pipe) << "; " << logValue(r.t_simplify) << "; "
+             << logValue(r.raw_length) << "; " << logValue(r.length) << "; " << logValue(r.duration) << "; "
+             << r.nodes << "; " << r.iterations << "; " << cell.queries[k].second << "; "
+             << cell.queries[k].first.seed << "; \n";
+        }
+        os << ".\n";
+      }
+      std::string error;
+      const std::string out = (std::filesystem::path(opt.ompl_log_dir) / (name + ".log")).string();
+      if (!writeTextFile(out, os.str(), error)) {
+        std::cerr << "duet: " << error << "\n";
+        return kExitBadInput;
+      }
+    }
+    std::cerr << "wrote " << cells.size() << " OMPL benchmark logs to " << opt.ompl_log_dir << "\n";
+  }
+  for (const std::string& c : below_floor)
+    std::cerr << "duet: cell " << c << " is below the per-cell floor " << fmt(100.0 * opt.min_cell_success, 1) << " %\n";
+  if (!below_floor.empty()) return kExitFailure;
   return rate + 1e-12 < opt.min_success ? kExitFailure : kExitOk;
 }
 

@@ -23,11 +23,17 @@ struct PlatformBenchOptions {
   int shard_index = 0, shard_count = 1;
   double time_limit = 120.0;
   bool from_poses = true;  // the paper plans from poses (N preimages): configurations may sit on unjoinable branches
-  int preimages = 8;
+  int preimages = 64;
   std::string json_file;
   std::string queries_file;  ///< "" = robots/queries/platforms.json
   std::string only;          ///< "" or a filter on "<platform>/<scene>/<constraint>" (substring)
-  double min_success = 0.0;
+  double min_success = 0.0;       ///< exit 1 below this overall duet PSR (0..1)
+  double min_cell_success = 0.0;  ///< exit 1 (naming the cells) if a cell's duet PSR is below this (0..1)
+  bool baseline = false;          ///< also run the naive baseline (paper IV-B) on every query
+  bool ablation = false;          ///< also run duet with simplification off on every query
+  bool no_simplify = false;       ///< duet (and the baseline's pipeline) with simplification off
+  bool deterministic = false;     ///< shortcutting bounded by its attempt count only (no wall-clock budget)
+  std::string ompl_log_dir;       ///< "" or a directory for OMPL benchmark logs (one file per cell)
 };
 int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_dir);
 

@@ -64,10 +64,16 @@ int main(int argc, char** argv) {
   b_plat->add_option("--preimages", plat.preimages, "preimages per pose with --from-poses")->capture_default_str();
   b_plat->add_option("--json", plat.json_file, "write the results as JSON");
   b_plat->add_option("--queries", plat.queries_file, "query set (default robots/queries/platforms.json)");
-  b_plat->add_option("--only", plat.only, "only cells whose 'platform/scene/constraint' contains this");
+  b_plat->add_option("--only", plat.only, "only cells whose 'platform/scene/constraint' contains this (a comma-separated list: any of them)");
   b_plat->add_option("--min-success", plat.min_success, "exit 1 below this overall PSR (0..1)")->check(CLI::Range(0.0, 1.0));
-  bool baseline = false;
-  b_plat->add_flag("--baseline", baseline, "also run the naive baseline (not available yet)");
+  b_plat->add_option("--min-cell-success", plat.min_cell_success, "exit 1 if any cell's duet PSR is below this (0..1)")
+      ->check(CLI::Range(0.0, 1.0));
+  b_plat->add_flag("--baseline", plat.baseline, "also run the paper's naive baseline (leader alone, follower by IK)");
+  b_plat->add_flag("--ablation", plat.ablation, "also run duet with simplification off (one more row per cell)");
+  b_plat->add_flag("--no-simplify", plat.no_simplify, "simplification off for every row");
+  b_plat->add_flag("--deterministic", plat.deterministic,
+                   "no wall-clock budget for shortcutting: results independent of load and thread count");
+  b_plat->add_option("--ompl-log", plat.ompl_log_dir, "write OMPL benchmark logs, one per cell, into this directory");
 
   GenQueriesOptions gen;
   auto* g = app.add_subcommand("gen-queries", "generate robots/queries/platforms.json (fixed seed)");
@@ -100,7 +106,6 @@ int main(int argc, char** argv) {
     return benchIiwaShelves(iiwa, robots);
   }
   if (b_plat->parsed()) {
-    if (baseline) std::cerr << "duet: --baseline: the naive baseline is not available yet; running duet only\n";
     if (!shard.empty()) {
       const auto slash = shard.find('/');
       try {

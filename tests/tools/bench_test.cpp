@@ -1,0 +1,178 @@
+// `duet bench platforms` end to end: runs the built program (bin/duet) on two quick cells.
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "test_paths.hpp"
+
+namespace {
+
+std::string tempDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("duet_bench_test_" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+// Runs `duet bench platforms <args>` with stdout/stderr into dir; returns the exit code.
+int runBench(const std::string& args, const std::string& dir) {
+  const std::string program = duet::test::binaryPath("bin/duet");
+  REQUIRE(std::filesystem::exists(program));  // built with the tests (target duet_cli)
+  const std::string cmd = "\"" + program + "\" bench platforms " + args + " > \"" + dir + "/out.txt\" 2> \"" + dir +
+                          "/err.txt\"";
+  const int rc = std::system(cmd.c_str());
+  REQUIRE(rc != -1);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+nlohmann::json readJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// "<cell>#<query>" -> hash of the duet row.
+std::map<std::string, std::string> duetHashes(const nlohmann::json& j) {
+  std::map<std::string, std::string> out;
+  for (const auto& c : j.at("cells")) {
+    const std::string cell = c.at("platform").get<std::string>() + "/" + c.at("scene").get<std::string>() + "/" +
+                             c.at("constraint").get<std::string>();
+    for (const auto& r : c.at("runs"))
+      out[cell + "#" + std::to_string(r.at("query").get<int>())] = r.at("hash").is_null() ? "none" : r.at("hash").get<std::string>();
+  }
+  return out;
+}
+
+// Checks one OMPL benchmark log against the grammar of the log format that the OMPL statistics script reads:
+// the preamble lines in order, then per planner its property list and one '; '-terminated value per property.
+void requireOmplLog(const std::string& path, std::size_t planners, std::size_t runs) {
+  std::ifstream in(path);
+  REQUIRE(in.good());
+  std::string line;
+  auto next = [&] {
+    REQUIRE(std::getline(in, line));
+    return line;
+  };
+  auto endsWith = [](const std::string& s, const std::string& suffix) {
+    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  REQUIRE(next().find(" version ") != std::string::npos);
+  REQUIRE(next().rfind("Experiment ", 0) == 0);
+  REQUIRE(next().rfind("Running on ", 0) == 0);
+  REQUIRE(next().rfind("Starting at ", 0) == 0);
+  for (int block = 0; block < 2; ++block) {  // setup, cpu info
+    REQUIRE(next() == "<<<|");
+    while (next() != "|>>>") {
+    }
+  }
+  REQUIRE(endsWith(next(), " is the random seed"));
+  REQUIRE(endsWith(next(), " seconds per run"));
+  REQUIRE(endsWith(next(), " MB per run"));
+  REQUIRE(next() == std::to_string(runs) + " runs per planner");
+  REQUIRE(endsWith(next(), " seconds spent to collect the data"));
+  REQUIRE(next() == "1 enum types");
+  const std::string enum_line = next();
+  REQUIRE(enum_line.rfind("duet_outcome|verified|", 0) == 0);
+  const auto enum_values = static_cast<int>(std::count(enum_line.begin(), enum_line.end(), '|'));
+  REQUIRE(next() == std::to_string(planners) + " planners");
+  for (std::size_t p = 0; p < planners; ++p) {
+    REQUIRE(!next().empty());  // planner name
+    REQUIRE(next() == "0 common properties");
+    std::istringstream count(next());
+    std::size_t properties = 0;
+    std::string rest;
+    count >> properties;
+    std::getline(count, rest);
+    REQUIRE(rest == " properties for each run");
+    int enum_column = -1;
+    for (std::size_t k = 0; k < properties; ++k) {
+      const std::string prop = next();
+      const std::string type = prop.substr(prop.rfind(' ') + 1);
+      REQUIRE((type == "REAL" || type == "INTEGER" || type == "BOOLEAN" || type == "ENUM"));
+      if (type == "ENUM") enum_column = static_cast<int>(k);
+    }
+    REQUIRE(next() == std::to_string(runs) + " runs");
+    for (std::size_t r = 0; r < runs; ++r) {
+      const std::string values = next();
+      REQUIRE(endsWith(values, "; "));
+      std::vector<std::string> fields;
+      std::size_t start = 0;
+      for (std::size_t at; (at = values.find("; ", start)) != std::string::npos; start = at + 2)
+        fields.push_back(values.substr(start, at - start));
+      REQUIRE(fields.size() == properties);
+      if (enum_column >= 0) {
+        const int v = std::stoi(fields[static_cast<std::size_t>(enum_column)]);
+        REQUIRE(v >= 0);
+        REQUIRE(v < enum_values);
+      }
+    }
+    REQUIRE(next() == ".");
+  }
+  REQUIRE_FALSE(std::getline(in, line));
+}
+
+}  // namespace
+
+TEST_CASE("bench platforms gives the same per-query trajectory hashes with one and with two threads") {
+  const std::string common = "--quick --only kinova_gen3/none/T1,kinova_gen3/none/T3 --deterministic --time-limit 10 --baseline";
+  const std::string d1 = tempDir("threads1"), d2 = tempDir("threads2");
+  REQUIRE(runBench(common + " --threads 1 --json " + d1 + "/r.json --ompl-log " + d1 + "/ompl", d1) == 0);
+  REQUIRE(runBench(common + " --threads 2 --json " + d2 + "/r.json", d2) == 0);
+  const nlohmann::json a = readJson(d1 + "/r.json"), b = readJson(d2 + "/r.json");
+  REQUIRE(a.at("cells").size() == 2);
+  const auto ha = duetHashes(a), hb = duetHashes(b);
+  REQUIRE(ha.size() == 6);
+  REQUIRE(ha == hb);
+  int verified = 0;
+  for (const auto& [key, hash] : ha) verified += hash != "none";
+  REQUIRE(verified >= 4);  // (the planner verifies 6 of 6 here on this machine)  // the hashes compare real trajectories
+  // The baseline rows: same outcome per query in both runs, failures counted by class.
+  for (std::size_t c = 0; c < 2; ++c) {
+    const auto& ra = a["cells"][c]["planners"]["naive_baseline"];
+    const auto& rb = b["cells"][c]["planners"]["naive_baseline"];
+    REQUIRE(ra.at("runs").size() == 3);
+    int failures = 0;
+    for (const auto& [cls, count] : ra.at("failures").items()) failures += count.get<int>();
+    REQUIRE(failures + ra.at("verified").get<int>() == 3);
+    for (std::size_t k = 0; k < 3; ++k) {
+      REQUIRE(ra["runs"][k]["status"] == rb["runs"][k]["status"]);
+      REQUIRE(ra["runs"][k]["hash"] == rb["runs"][k]["hash"]);
+    }
+  }
+  // Markdown rows for both planners, and one OMPL log per cell that follows the log grammar.
+  const std::string md = readFile(d1 + "/out.txt");
+  REQUIRE(md.find("| naive baseline |") != std::string::npos);
+  REQUIRE(md.find("| **duet** |") != std::string::npos);
+  for (const char* cell : {"kinova_gen3_none_T1", "kinova_gen3_none_T3"}) {
+    INFO(cell);
+    requireOmplLog(d1 + "/ompl/" + cell + ".log", 2, 3);
+  }
+}
+
+TEST_CASE("a per-cell success floor fails the run and names every cell below it") {
+  const std::string d = tempDir("floor");
+  // A limit far too short for any plan: every cell's PSR is 0.
+  REQUIRE(runBench("--quick --only gen3/none/T1,gen3/none/T2 --time-limit 0.000001 --min-cell-success 0.5", d) == 1);
+  const std::string err = readFile(d + "/err.txt");
+  for (const char* cell : {"kinova_gen3/none/T1", "kinova_gen3/none/T2"}) {
+    INFO(err);
+    REQUIRE(err.find(std::string("cell ") + cell) != std::string::npos);
+  }
+  // Without the floor the same run succeeds (no overall floor either).
+  REQUIRE(runBench("--quick --only gen3/none/T1 --time-limit 0.000001", d) == 0);
+}
