@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "duet/kinematics/lie.hpp"
 #include "duet/kinematics/sampling.hpp"
@@ -38,6 +39,8 @@ double OrientationConstraint::violation(const Eigen::Matrix3d& R) const {
 
 namespace {
 using Clock = std::chrono::steady_clock;
+// Longer limits are cut to this (s) so the deadline cannot overflow the clock's integer ticks.
+constexpr double kMaxTimeLimit = 1e9;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 
@@ -45,6 +48,75 @@ bool distinctFromAll(const BimanualSystem& sys, const std::vector<VectorX>& set,
   for (const auto& s : set)
     if (detail::wrappedMaxAbs(sys, s, q) < tol) return false;
   return true;
+}
+
+std::string num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
+  return buf;
+}
+
+// Why a given start/goal configuration is not valid, naming the entry ("left[2] (left/elbow_joint)") and its
+// value; "" when it is valid. Not a hot path.
+std::string configurationProblem(const BimanualSystem& sys, const Endpoint& e, StateStatus st, const VectorX& q,
+                                 SystemWorkspace& ws) {
+  const auto entry = [&](Arm a, int i) {
+    return std::string(to_string(a)) + "[" + std::to_string(i) + "] (" + to_string(a) + "/" +
+           sys.setup().arm(a).model->joints()[static_cast<std::size_t>(i)].name + ")";
+  };
+  for (Arm a : {Arm::kLeft, Arm::kRight}) {
+    const VectorX& qa = a == Arm::kLeft ? e.q_left : e.q_right;
+    const RobotModel& m = *sys.setup().arm(a).model;
+    for (int i = 0; i < qa.size(); ++i) {
+      if (!std::isfinite(qa[i])) return entry(a, i) + " = " + num(qa[i]) + " is not a finite number";
+      if (st == StateStatus::kJointLimits && (qa[i] < m.lowerLimits()[i] || qa[i] > m.upperLimits()[i]))
+        return entry(a, i) + " = " + num(qa[i]) + " is outside its limits [" + num(m.lowerLimits()[i]) + ", " +
+               num(m.upperLimits()[i]) + "]";
+    }
+  }
+  if (st == StateStatus::kConstraint) {
+    const ConstraintResidual r = sys.residual(q);
+    return "configuration violates the relative-pose constraint (residual " + num(r.position_error) + " m, " +
+           num(r.rotation_error) + " rad)";
+  }
+  if (st == StateStatus::kSingular)
+    return "configuration is within the follower's singularity margin (smallest singular value " +
+           num(sys.followerSigmaMin(q.tail(sys.followerDof()), ws)) + " < " + num(sys.settings().singularity_margin) + ")";
+  if (st == StateStatus::kCollision) {
+    CollisionReport report;
+    sys.toLeftRight(q, ws.q_left, ws.q_right);
+    sys.world().check(ws.q_left, ws.q_right, ws.collision, report);
+    std::string m = "configuration is in collision";
+    if (!report.pairs.empty()) m += ": " + report.pairs.front().first + " vs " + report.pairs.front().second;
+    return m;
+  }
+  return std::string("configuration is ") + to_string(st);
+}
+
+// Why settings cannot be planned with ("" when they can): every number finite and in range.
+std::string settingsProblem(const PlannerSettings& s) {
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  const auto nonNegative = [](double x) { return std::isfinite(x) && x >= 0.0; };
+  const InterpolationSettings& i = s.interpolation;
+  if (!positive(s.time_limit)) return "time_limit = " + num(s.time_limit) + " s must be finite and > 0";
+  if (!positive(s.range)) return "range = " + num(s.range) + " must be finite and > 0";
+  if (!positive(s.cartesian_range)) return "cartesian_range = " + num(s.cartesian_range) + " must be finite and > 0";
+  if (!(s.goal_bias >= 0.0 && s.goal_bias <= 1.0)) return "goal_bias = " + num(s.goal_bias) + " must be in [0, 1]";
+  if (s.max_preimages < 1) return "max_preimages = " + std::to_string(s.max_preimages) + " must be >= 1";
+  if (!nonNegative(s.preimage_distinct)) return "preimage_distinct = " + num(s.preimage_distinct) + " must be finite and >= 0";
+  if (!positive(i.joint_step) || !positive(i.cartesian_step) || !positive(i.cartesian_rotation_step))
+    return "interpolation steps (" + num(i.joint_step) + ", " + num(i.cartesian_step) + ", " +
+           num(i.cartesian_rotation_step) + ") must be finite and > 0";
+  if (!nonNegative(i.jump_ratio) || !nonNegative(i.jump_floor) || !nonNegative(i.reach_tolerance))
+    return "interpolation jump_ratio, jump_floor and reach_tolerance must be finite and >= 0";
+  if (s.orientation.enabled) {
+    if (s.sampler != SamplerMode::kCartesian) return "an absolute orientation constraint needs the cartesian sampler";
+    const Eigen::Matrix3d& R = s.orientation.R_WT;
+    if (!R.allFinite() || !(R.transpose() * R).isIdentity(1e-9) || !(R.determinant() > 0.0))
+      return "orientation.R_WT is not a finite rotation matrix";
+    if (!nonNegative(s.orientation.tolerance)) return "orientation.tolerance = " + num(s.orientation.tolerance) + " must be finite and >= 0";
+  }
+  return "";
 }
 }  // namespace
 
@@ -64,11 +136,7 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
     const VectorX q = sys.fromLeftRight(e.q_left, e.q_right);
     out.failure = sys.checkExternal(q, ws);
     if (out.failure != StateStatus::kValid) {
-      out.message = std::string("configuration is ") + to_string(out.failure);
-      if (out.failure == StateStatus::kConstraint) {
-        const ConstraintResidual r = sys.residual(q);
-        out.message += " (residual " + std::to_string(r.position_error) + " m, " + std::to_string(r.rotation_error) + " rad)";
-      }
+      out.message = configurationProblem(sys, e, out.failure, q, ws);
       return out;
     }
     if (s.sampler == SamplerMode::kCartesian && s.orientation.enabled) {
@@ -88,6 +156,12 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
     out.failure = StateStatus::kInvalidInput;
     out.malformed = true;
     out.message = "pose is not a finite rigid transform";
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c)
+        if (!std::isfinite(e.X_WT.matrix()(r, c))) {
+          out.message += " (entry (" + std::to_string(r) + ", " + std::to_string(c) + ") = " + num(e.X_WT.matrix()(r, c)) + ")";
+          return out;
+        }
     return out;
   }
   if (s.sampler == SamplerMode::kCartesian && s.orientation.enabled) {
@@ -102,7 +176,9 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
   IkSolutions leader_solutions, follower_solutions;
   if (sys.leaderIk().solveAll(sys.leaderTipTarget(e.X_WT), ws.ik, leader_solutions) != IkStatus::kSolved) {
     out.failure = StateStatus::kIkFailed;
-    out.message = "the leader cannot reach the pose";
+    const Eigen::Vector3d p = e.X_WT.translation();
+    out.message = std::string("the leader (") + to_string(sys.leader()) + " arm) cannot reach the pose at xyz (" +
+                  num(p.x()) + ", " + num(p.y()) + ", " + num(p.z()) + ")";
     return out;
   }
   VectorX q(nL + nF);
@@ -152,6 +228,11 @@ RrtConnectPlanner::RrtConnectPlanner(std::shared_ptr<const BimanualSystem> syste
 PlanResult RrtConnectPlanner::plan(const Endpoint& start, const Endpoint& goal) {
   PlanResult r;
   const auto t0 = Clock::now();
+  if (const std::string bad = settingsProblem(settings_); !bad.empty()) {
+    r.status = PlanStatus::kInvalidInput;
+    r.message = "settings: " + bad;
+    return r;
+  }
   ws_.ik = IkWorkspace(settings_.seed);
   const EndpointSet s = makeEndpointSet(*sys_, start, settings_, ws_);
   const EndpointSet g = makeEndpointSet(*sys_, goal, settings_, ws_);
@@ -298,8 +379,8 @@ PlanResult RrtConnectPlanner::plan(const std::vector<VectorX>& starts, const std
     r.message = "empty start or goal set";
     return finish(PlanStatus::kInvalidInput);
   }
-  if (!(settings_.time_limit > 0.0) || !(settings_.range > 0.0) || !(settings_.interpolation.joint_step > 0.0)) {
-    r.message = "time_limit, range and joint_step must be > 0";
+  if (const std::string bad = settingsProblem(settings_); !bad.empty()) {
+    r.message = "settings: " + bad;
     return finish(PlanStatus::kInvalidInput);
   }
   for (auto& t : trees_) {
@@ -320,7 +401,7 @@ PlanResult RrtConnectPlanner::plan(const std::vector<VectorX>& starts, const std
         r.path = {starts[i]};
         return finish(PlanStatus::kSolved);
       }
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(settings_.time_limit));
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::min(settings_.time_limit, kMaxTimeLimit)));
   Tree* A = &trees_[0];
   Tree* B = &trees_[1];
   bool a_is_start = true;

@@ -2,6 +2,26 @@
 
 namespace duet {
 
+namespace {
+// The setup field whose shape uses mesh file `mesh` ("arms.left.gripper[2]", "transforms.T1.held_object[0]",
+// "arms.right.urdf link 'x'"), or "".
+std::string meshField(const BimanualSetup& setup, const std::string& mesh) {
+  for (Arm a : {Arm::kLeft, Arm::kRight}) {
+    const ArmSetup& arm = setup.arm(a);
+    const std::string base = std::string("arms.") + to_string(a);
+    for (std::size_t i = 0; i < arm.gripper.size(); ++i)
+      if (arm.gripper[i].shape.mesh_file == mesh) return base + ".gripper[" + std::to_string(i) + "]";
+    for (const LinkInfo& link : arm.model->links())
+      for (const PlacedShape& c : link.collision)
+        if (c.shape.mesh_file == mesh) return base + ".urdf (" + arm.urdf_path + ") link '" + link.name + "'";
+  }
+  for (const NamedTransform& t : setup.transforms)
+    for (std::size_t i = 0; i < t.held_object.size(); ++i)
+      if (t.held_object[i].shape.mesh_file == mesh) return "transforms." + t.name + ".held_object[" + std::to_string(i) + "]";
+  return "";
+}
+}  // namespace
+
 Expected<Problem> loadProblem(const ProblemSpec& spec) {
   auto setup = loadBimanualSetup(spec.setup_file);
   if (!setup.ok()) return setup.error();
@@ -19,16 +39,29 @@ Expected<Problem> loadProblem(const ProblemSpec& spec) {
   options.padding = spec.system.padding;
   if (spec.explicit_X_LR) {
     X_LR = *spec.explicit_X_LR;
+    const Eigen::Matrix3d R = X_LR.linear();
+    if (!X_LR.matrix().allFinite() || !(R.transpose() * R).isIdentity(1e-9) || !(R.determinant() > 0.0))
+      return LoadError{spec.setup_file, "explicit_X_LR", "", "the explicit relative transform is not a finite rigid transform"};
     p.transform = "explicit";
   } else {
     const NamedTransform* t = p.setup->transform(spec.transform);
-    if (!t) return LoadError{spec.setup_file, "transforms", spec.transform, "no transform of this name in the setup"};
+    if (!t) {
+      std::string names;
+      for (const auto& n : p.setup->transforms) names += (names.empty() ? "" : ", ") + n.name;
+      return LoadError{spec.setup_file, "transforms", spec.transform, "no transform of this name in the setup (it has " + names + ")"};
+    }
     X_LR = t->X_LR;
     p.transform = t->name;
     options.held_transform = t->name;
   }
   auto world = CollisionWorld::create(*p.setup, *p.scene, options);
-  if (!world.ok()) return world.error();
+  if (!world.ok()) {
+    // A robot, gripper or held-object mesh that cannot be loaded: name the setup field that uses it.
+    const LoadError& e = world.error();
+    if (const std::string field = meshField(*p.setup, e.file); !field.empty())
+      return LoadError{p.setup->file, field, e.file, e.message};
+    return e;
+  }
   p.world = std::make_shared<const CollisionWorld>(std::move(world).value());
   const Arm leader = spec.leader.value_or(p.setup->default_leader);
   p.system = std::make_shared<const BimanualSystem>(p.setup, p.world, X_LR, leader, spec.system);

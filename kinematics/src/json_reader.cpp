@@ -3,18 +3,99 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "duet/kinematics/lie.hpp"
 
 namespace duet {
 
+namespace {
+
+// SAX pass that records the field path ("options.time_limit", "start.left[2]") of the value the parser fails on.
+class FieldTracker : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  std::string error_field;
+
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override {
+    value();
+    stack_.push_back({false, "", -1});
+    return true;
+  }
+  bool key(string_t& k) override {
+    stack_.back().key = k;
+    return true;
+  }
+  bool end_object() override {
+    stack_.pop_back();
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    value();
+    stack_.push_back({true, "", -1});
+    return true;
+  }
+  bool end_array() override {
+    stack_.pop_back();
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::json::exception&) override {
+    value();  // the failing value takes the next array slot
+    error_field.clear();
+    for (const Frame& fr : stack_) {
+      if (fr.array) {
+        error_field.push_back('[');
+        error_field.append(std::to_string(fr.index));
+        error_field.push_back(']');
+      } else {
+        if (!error_field.empty()) error_field.push_back('.');
+        error_field.append(fr.key);
+      }
+    }
+    return false;
+  }
+
+ private:
+  struct Frame {
+    bool array;
+    std::string key;
+    long index;
+  };
+  bool value() {
+    if (!stack_.empty() && stack_.back().array) ++stack_.back().index;
+    return true;
+  }
+  std::vector<Frame> stack_;
+};
+
+}  // namespace
+
 Expected<nlohmann::json> JsonReader::parseFile(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) return LoadError{path, "", "", "cannot open file"};
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     return LoadError{path, "", "", std::string("invalid JSON: ") + e.what()};
+  } catch (const nlohmann::json::exception& e) {
+    // A number beyond the range of double (e.g. 1e999, how an infinity gets into a file): the parser names
+    // the token but not the field; a second, path-tracking pass finds it.
+    const std::string what = e.what();
+    const auto a = what.find('\''), b = what.rfind('\'');
+    const std::string token = a != std::string::npos && b > a ? what.substr(a + 1, b - a - 1) : "";
+    FieldTracker tracker;
+    (void)nlohmann::json::sax_parse(text, &tracker);
+    return LoadError{path, tracker.error_field, token,
+                     "invalid JSON: a number outside the range of double (JSON has no infinity)"};
   }
 }
 

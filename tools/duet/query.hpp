@@ -22,6 +22,11 @@ inline constexpr int kExitOk = 0;          ///< a verified trajectory
 inline constexpr int kExitFailure = 1;     ///< planning or verification failed
 inline constexpr int kExitBadInput = 2;    ///< bad command line or input file
 
+/// Accepted control rates (Hz): above the maximum the sample arrays of a long trajectory would not fit in
+/// memory; below the minimum the per-sample verification would leave long stretches unchecked.
+inline constexpr double kMinControlRate = 1.0;
+inline constexpr double kMaxControlRate = 100000.0;
+
 /// A start or goal as written in a query: a configuration (left/right) or a leader tool pose in world.
 struct EndpointSpec {
   bool is_pose = false;
@@ -152,6 +157,9 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
           out.simplify = detail::boolean(rd, o, k, "options");
         } else if (k == "control_rate") {
           out.control_rate = rd.positive(o, k, "options");
+          if (out.control_rate < kMinControlRate || out.control_rate > kMaxControlRate)
+            rd.fail(f, v.dump(), "must be in [" + std::to_string(static_cast<int>(kMinControlRate)) + ", " +
+                                     std::to_string(static_cast<int>(kMaxControlRate)) + "] Hz");
         } else {
           rd.fail(f, "", "unknown option");
         }
@@ -161,6 +169,8 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
       rd.fail("options.sampler", "joint", "an orientation constraint needs the cartesian sampler");
   } catch (const JsonFieldError& e) {
     return e.error;
+  } catch (const nlohmann::json::exception& e) {
+    return LoadError{path, "", "", std::string("malformed query: ") + e.what()};
   }
   return out;
 }
@@ -173,8 +183,21 @@ inline Expected<Problem> makeProblem(const Query& q) {
   spec.transform = q.constraint;
   spec.explicit_X_LR = q.explicit_X_LR;
   spec.leader = q.leader;
+  // A setup or scene file that is not there is the query's error: name the query field and the path.
+  if (!q.file.empty()) {
+    if (!std::filesystem::is_regular_file(q.setup_file))
+      return LoadError{q.file, "setup", q.setup_file, "no such file"};
+    if (!q.scene_file.empty() && !std::filesystem::is_regular_file(q.scene_file))
+      return LoadError{q.file, "scene", q.scene_file, "no such file"};
+  }
   auto p = loadProblem(spec);
-  if (!p.ok()) return p.error();
+  if (!p.ok()) {
+    const LoadError& e = p.error();
+    // An unknown transform name is the query's "constraint" field.
+    if (!q.file.empty() && e.file == q.setup_file && e.field == "transforms" && e.value == q.constraint)
+      return LoadError{q.file, "constraint", q.constraint, e.message + "; setup " + q.setup_file};
+    return e;
+  }
   const Problem& pr = p.value();
   for (const EndpointSpec* e : {&q.start, &q.goal}) {
     if (e->is_pose || e->field.empty()) continue;  // pose, or not set (queries built in code)
@@ -267,8 +290,12 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
   const Problem& problem = p.value();
   Pipeline pipe(problem, makeSettings(query));
   const PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
-  if (r.status == PipelineStatus::kPlanningFailed && r.plan.status == PlanStatus::kInvalidInput) {
-    err << "duet: bad query: " << query_file << ": " << r.plan.message << "\n";
+  // A start or goal that is not a valid state, or settings and endpoints that contradict each other, are bad
+  // input: checked before any search, so retrying cannot help (docs/errors.md).
+  const PlanStatus ps = r.plan.status;
+  if (r.status == PipelineStatus::kPlanningFailed &&
+      (ps == PlanStatus::kInvalidInput || ps == PlanStatus::kInvalidStart || ps == PlanStatus::kInvalidGoal)) {
+    err << "duet: bad query: " << query_file << ": " << r.plan.message << " (" << to_string(ps) << ")\n";
     return kExitBadInput;
   }
   const ExportInfo info = makeInfo(query, problem);
