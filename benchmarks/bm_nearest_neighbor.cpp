@@ -1,10 +1,18 @@
 // Exact nearest-neighbour queries under the planner metric (paper eq. 8), k-d tree vs linear scan.
 //
-// Datasets (dimension 14, follower half weighted 2x, 4 wrapped dimensions):
-//  - manifold (BM_NearestNeighbor*, the planner case): points on a smooth 8-D manifold embedded in 14-D, grown
-//    like an RRT: each new point is a short step (in the 8 intrinsic coordinates) from an existing point chosen
-//    as the nearest of 16 random candidates to a uniform random target. Queries are manifold points with
-//    uniform intrinsic coordinates (like the planner's samples) or near existing nodes (like connect steps).
+// Datasets:
+//  - planner trees (BM_NearestNeighbor/<dim>/<n>, BM_NearestNeighborLinear/<dim>/<n>, the planner case): full
+//    bimanual states grown by the engine itself on a real setup, as the planner grows a tree: extend the nearest
+//    state toward a random valid state (at most the planner's range), every constraint-aware interpolation step
+//    inserted (densification). 14-D: two Kinova Gen3 (gen3_sparse, T1); 12-D: two UR5 (ur5_sparse, T1). The
+//    metric is the system's (follower weighted 2x, continuous joints wrapped). Queries: half random valid states
+//    (the planner's samples), half states of further extensions (connect steps). One tree of 10^5 states per
+//    setup is grown once; n = 10^3 and 10^4 use its first n states (an RRT prefix is an RRT).
+//  - synthetic manifold (BM_NearestNeighborSynthetic*, the former BM_NearestNeighbor data, dimension 14, follower
+//    half weighted 2x, 4 wrapped dimensions): points on a smooth 8-D manifold embedded in 14-D, grown like an RRT:
+//    each new point is a short step (in the 8 intrinsic coordinates) from an existing point chosen as the nearest
+//    of 16 random candidates to a uniform random target. Queries are manifold points with uniform intrinsic
+//    coordinates or near existing nodes.
 //  - uniform (BM_NearestNeighborUniform*): uniform in [-π, π]^14, queries uniform too (the hard case).
 // Setup (data, tree) is built once per (dataset, n) outside the timed loop; queries cycle through a buffer.
 #include <benchmark/benchmark.h>
@@ -16,12 +24,16 @@
 #include <memory>
 #include <numbers>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <tuple>
 #include <utility>
 #include <vector>
 
+#include "duet/engine/interpolation.hpp"
 #include "duet/engine/kd_tree.hpp"
 #include "duet/engine/metric.hpp"
+#include "duet/engine/problem.hpp"
 
 namespace {
 
@@ -43,6 +55,7 @@ WeightedWrappedMetric benchMetric(int dim) {
 struct Dataset {
   std::vector<Eigen::VectorXd> points;
   std::vector<Eigen::VectorXd> queries;
+  std::unique_ptr<WeightedWrappedMetric> metric;  // set for planner-tree data (the system's metric)
 };
 
 // Smooth embedding R^8 -> R^dim: linear part plus sinusoidal bending.
@@ -125,6 +138,103 @@ Dataset makeUniform(int dim, std::size_t n, std::uint64_t seed) {
   return data;
 }
 
+constexpr std::size_t kTreeStates = 100000;
+
+// A tree of kTreeStates states grown by the engine on a real setup (see the file comment), plus queries.
+Dataset growPlannerTree(const char* setup, const char* scene, std::uint64_t seed) {
+  duet::ProblemSpec spec;
+  spec.setup_file = std::string(DUET_ROBOTS_DIR) + "/setups/" + setup + ".json";
+  spec.scene_file = std::string(DUET_ROBOTS_DIR) + "/scenes/" + scene + ".json";
+  spec.transform = "T1";
+  auto p = duet::loadProblem(spec);
+  if (!p.ok()) throw std::runtime_error(p.error().describe());
+  const duet::BimanualSystem& sys = *p.value().system;
+  duet::SystemWorkspace ws(sys.world(), seed);
+  std::mt19937_64 rng(seed);
+  duet::InterpolationSettings is;
+  duet::InterpolationCounters counters;
+  constexpr double kRange = 1.2;  // rad, PlannerSettings::range
+  Dataset data;
+  data.metric = std::make_unique<WeightedWrappedMetric>(sys.metric());
+  KdTree tree(sys.metric());
+  tree.reserve(kTreeStates + kQueryCount);
+  std::vector<duet::VectorX> states;
+  states.reserve(kTreeStates + kQueryCount);
+  duet::VectorX q;
+  if (!sys.randomValidState(rng, ws, q)) throw std::runtime_error("no valid root state");
+  states.push_back(q);
+  tree.insert(q);
+  const std::size_t total = kTreeStates + kQueryCount / 2;
+  const int nL = sys.leaderDof();
+  while (states.size() < total) {
+    duet::VectorX target;
+    if (!sys.randomValidState(rng, ws, target, 200)) continue;
+    if (data.queries.size() < kQueryCount / 2) data.queries.emplace_back(target);  // a planner sample
+    const duet::VectorX from = states[tree.nearest(target).index];
+    duet::VectorX d;
+    duet::detail::leaderDelta(sys, from.head(nL), target.head(nL), d);  // continuous joints wrapped
+    const double dist = d.norm();
+    const double fraction = dist > kRange ? kRange / dist : 1.0;
+    (void)duet::interpolate(sys, from, target, fraction, is, ws, counters, [&](const duet::VectorX& x) {
+      if (states.size() >= total) return;
+      states.push_back(x);
+      if (states.size() <= kTreeStates) tree.insert(x);
+    });
+  }
+  for (std::size_t i = 0; i < kTreeStates; ++i) data.points.emplace_back(states[i]);
+  for (std::size_t i = kTreeStates; i < states.size(); ++i) data.queries.emplace_back(states[i]);  // connect steps
+  return data;
+}
+
+// The grown tree of a dimension (14: Gen3, 12: UR5), built once.
+const Dataset& plannerTree(int dim) {
+  static std::map<int, Dataset> cache;
+  auto it = cache.find(dim);
+  if (it == cache.end()) {
+    Dataset d = dim == 12 ? growPlannerTree("dual_ur5", "ur5_sparse", 77) : growPlannerTree("dual_gen3", "gen3_sparse", 77);
+    it = cache.emplace(dim, std::move(d)).first;
+  }
+  return it->second;
+}
+
+template <class Index>
+struct PlannerBuilt {
+  const Dataset* data = nullptr;
+  std::unique_ptr<Index> index;
+};
+
+// An index over the first n states of the planner tree of dimension dim.
+template <class Index>
+const PlannerBuilt<Index>& plannerBuilt(int dim, std::size_t n) {
+  static std::map<std::pair<int, std::size_t>, PlannerBuilt<Index>> cache;
+  const auto key = std::make_pair(dim, n);
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    PlannerBuilt<Index> b;
+    b.data = &plannerTree(dim);
+    b.index = std::make_unique<Index>(*b.data->metric);
+    b.index->reserve(n);
+    for (std::size_t i = 0; i < n && i < b.data->points.size(); ++i) b.index->insert(b.data->points[i]);
+    it = cache.emplace(key, std::move(b)).first;
+  }
+  return it->second;
+}
+
+template <class Index>
+void runPlannerQueries(benchmark::State& state) {
+  const int dim = static_cast<int>(state.range(0));
+  const auto n = static_cast<std::size_t>(state.range(1));
+  const PlannerBuilt<Index>& b = plannerBuilt<Index>(dim, n);
+  const std::vector<Eigen::VectorXd>& queries = b.data->queries;
+  std::size_t q = 0;
+  for (auto _ : state) {
+    const duet::Neighbor nn = b.index->nearest(queries[q]);
+    benchmark::DoNotOptimize(nn);
+    q = (q + 1) % queries.size();
+  }
+  state.counters["tree_size"] = static_cast<double>(n);
+}
+
 template <class Index>
 struct Built {
   Dataset data;
@@ -161,8 +271,10 @@ void runQueries(benchmark::State& state, bool manifold) {
   state.counters["tree_size"] = static_cast<double>(n);
 }
 
-void BM_NearestNeighbor(benchmark::State& state) { runQueries<KdTree>(state, true); }
-void BM_NearestNeighborLinear(benchmark::State& state) { runQueries<LinearScan>(state, true); }
+void BM_NearestNeighbor(benchmark::State& state) { runPlannerQueries<KdTree>(state); }
+void BM_NearestNeighborLinear(benchmark::State& state) { runPlannerQueries<LinearScan>(state); }
+void BM_NearestNeighborSynthetic(benchmark::State& state) { runQueries<KdTree>(state, true); }
+void BM_NearestNeighborSyntheticLinear(benchmark::State& state) { runQueries<LinearScan>(state, true); }
 void BM_NearestNeighborUniform(benchmark::State& state) { runQueries<KdTree>(state, false); }
 void BM_NearestNeighborUniformLinear(benchmark::State& state) { runQueries<LinearScan>(state, false); }
 
@@ -201,10 +313,17 @@ void sizes(benchmark::internal::Benchmark* b) {
   for (const std::int64_t n : {1000, 10000, 100000}) b->Args({14, n});
 }
 
+void plannerSizes(benchmark::internal::Benchmark* b) {
+  for (const std::int64_t dim : {12, 14})
+    for (const std::int64_t n : {1000, 10000, 100000}) b->Args({dim, n});
+}
+
 }  // namespace
 
-BENCHMARK(BM_NearestNeighbor)->Apply(sizes);
-BENCHMARK(BM_NearestNeighborLinear)->Apply(sizes);
+BENCHMARK(BM_NearestNeighbor)->Apply(plannerSizes);
+BENCHMARK(BM_NearestNeighborLinear)->Apply(plannerSizes);
+BENCHMARK(BM_NearestNeighborSynthetic)->Apply(sizes);
+BENCHMARK(BM_NearestNeighborSyntheticLinear)->Apply(sizes);
 BENCHMARK(BM_NearestNeighborUniform)->Apply(sizes);
 BENCHMARK(BM_NearestNeighborUniformLinear)->Apply(sizes);
 BENCHMARK(BM_NearestNeighborK10)->Apply(sizes);

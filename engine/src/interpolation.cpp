@@ -1,5 +1,8 @@
 #include "duet/engine/interpolation.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace duet {
 
 const char* to_string(PredictorMode m) { return m == PredictorMode::kJoint ? "joint" : "cartesian"; }
@@ -9,6 +12,22 @@ int jointSteps(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& a_L, 
   VectorX d;
   detail::leaderDelta(sys, a_L, b_L, d);
   return std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / s.joint_step - 1e-9)));
+}
+
+bool continuousOnEitherChart(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& prev,
+                             const Eigen::Ref<const VectorX>& next, const InterpolationSettings& s) {
+  const int nL = sys.leaderDof(), n = sys.dof();
+  double dL = 0.0, dF = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double x = next[i] - prev[i];
+    const double d = std::abs(sys.wraps(i) ? wrapAngle(x) : x);
+    (i < nL ? dL : dF) = std::max(i < nL ? dL : dF, d);
+  }
+  // The driving arm's step: joint_step in joint mode, up to 4 joint_step + jump_floor in Cartesian mode
+  // (interpolationStep's leader bound); slack for rounding and for the reach tolerance where two trees met.
+  const double drive =
+      (s.mode == PredictorMode::kJoint ? s.joint_step : 4.0 * s.joint_step + s.jump_floor) * (1.0 + 1e-9) + s.reach_tolerance;
+  return (dL <= drive && dF <= s.jump_ratio * dL + s.jump_floor) || (dF <= drive && dL <= s.jump_ratio * dF + s.jump_floor);
 }
 
 StateStatus interpolationStep(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& prev,

@@ -23,10 +23,10 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 
-// A state of `from` (leader-first) expressed for `to` (the other leader): swap the two parts.
-VectorX swapRoles(const BimanualSystem& from, const VectorX& q) {
-  VectorX out(q.size());
-  out << q.tail(from.followerDof()), q.head(from.leaderDof());
+// A state of `from` (leader-first) expressed for its role-swapped system.
+VectorX swapped(const BimanualSystem& from, const VectorX& q) {
+  VectorX out;
+  swapRoles(from, q, out);
   return out;
 }
 }  // namespace
@@ -35,13 +35,17 @@ std::vector<int> findDiscontinuities(const BimanualSystem& sys, const std::vecto
                                      const InterpolationSettings& s) {
   std::vector<int> out;
   for (std::size_t k = 1; k < path.size(); ++k)
-    if (!detail::continuous(sys, path[k - 1], path[k], s, 1e300)) out.push_back(static_cast<int>(k));
+    if (!continuousOnEitherChart(sys, path[k - 1], path[k], s)) out.push_back(static_cast<int>(k));
   return out;
 }
 
 
 Pipeline::Pipeline(const Problem& problem, PipelineSettings settings)
-    : problem_(problem), settings_(settings), ws_(problem.system->world(), settings.planner.seed), rng_(settings.planner.seed) {}
+    : problem_(problem),
+      swapped_(makeRoleSwapped(*problem.system)),
+      settings_(settings),
+      ws_(problem.system->world(), settings.planner.seed),
+      rng_(settings.planner.seed) {}
 
 PipelineResult Pipeline::run(const Endpoint& start, const Endpoint& goal) {
   // A trajectory that fails the final check (a collision between the planner's check resolution and the
@@ -110,6 +114,7 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
     return r;
   }
   retimeAndVerify(path, r);
+  retimeSlowerIfOverLimits(path, r);
   // The spline rounds the corners of the path and can pass closer to obstacles than the states it
   // interpolates. When the sampled trajectory collides, halve the spacing of the states (constraint-aware
   // re-interpolation of every pair) and retime again: the spline's deviation shrinks with the spacing.
@@ -121,8 +126,8 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
     std::vector<VectorX> dense{path.front()};
     for (std::size_t k = 1; k < path.size(); ++k) {
       std::vector<VectorX> seg;
-      const EdgeOutcome e = interpolate(sys, path[k - 1], path[k], 1.0, is, ws_, counters,
-                                        [&](const VectorX& q) { seg.push_back(q); });
+      const EdgeOutcome e = interpolateDual(sys, dual(), path[k - 1], path[k], 1.0, is, ws_, counters,
+                                            [&](const VectorX& q) { seg.push_back(q); });
       if (e.reached) {
         seg.back() = path[k];
         dense.insert(dense.end(), seg.begin(), seg.end());
@@ -134,12 +139,35 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
     r.trajectory = SampledTrajectory{};
     r.max_residual_position = r.max_residual_rotation = 0.0;
     retimeAndVerify(path, r);
+    retimeSlowerIfOverLimits(path, r);
     ++r.densify_retries;
     r.path = path;
   }
   r.times.total = since(t0);
   return r;
 }
+
+void Pipeline::retimeSlowerIfOverLimits(const std::vector<VectorX>& path, PipelineResult& r) {
+  // TOPP-RA meets the limits at its gridpoints and its guard bounds the excess between them, but where a
+  // grid interval spans a knot of the path spline the excess can exceed the sampled check's tolerance.
+  // Retime with the limits scaled by the measured excess (then once more, tighter) before giving up.
+  const ToppraSettings original = settings_.toppra;
+  for (int attempt = 0; attempt < 2 && r.status == PipelineStatus::kLimitViolated &&
+                        (r.max_velocity_ratio > 1.0 || r.max_acceleration_ratio > 1.0);
+       ++attempt) {
+    const double margin = attempt == 0 ? 0.995 : 0.97;
+    if (r.max_velocity_ratio > 1.0) settings_.toppra.velocity_scale *= margin / r.max_velocity_ratio;
+    if (r.max_acceleration_ratio > 1.0) settings_.toppra.acceleration_scale *= margin / r.max_acceleration_ratio;
+    r.trajectory = SampledTrajectory{};
+    r.max_residual_position = r.max_residual_rotation = 0.0;
+    r.max_velocity_ratio = r.max_acceleration_ratio = 0.0;
+    retimeAndVerify(path, r);
+    ++r.slowdowns;
+  }
+  settings_.toppra = original;
+}
+
+const BimanualSystem* Pipeline::dual() const { return settings_.planner.dual_chart ? swapped_.get() : nullptr; }
 
 int Pipeline::simplify(std::vector<VectorX>& path) {
   const BimanualSystem& sys = *problem_.system;
@@ -157,8 +185,8 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
     if (i > j) std::swap(i, j);
     if (j - i < 2) continue;
     segment.clear();
-    const EdgeOutcome e = interpolate(sys, path[i], path[j], 1.0, is, ws_, counters,
-                                      [&](const VectorX& q) { segment.push_back(q); });
+    const EdgeOutcome e = interpolateDual(sys, dual(), path[i], path[j], 1.0, is, ws_, counters,
+                                          [&](const VectorX& q) { segment.push_back(q); });
     if (!e.reached) continue;
     const double new_len = stateDistance(sys, path[i], segment.front()) + pathLength(sys, segment);
     if (new_len >= pathLength(sys, path, i, j) - 1e-9) continue;
@@ -173,21 +201,19 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
 
 bool Pipeline::correct(std::vector<VectorX>& path, PipelineResult& r) {
   const BimanualSystem& sys = *problem_.system;
+  // The path's steps were made in the planner's mode (its driving bound); corrections are made in joint mode.
+  InterpolationSettings detect = settings_.planner.interpolation;
+  detect.mode = settings_.planner.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
   InterpolationSettings is = settings_.planner.interpolation;
   is.mode = PredictorMode::kJoint;
   InterpolationCounters counters;
   const int nL = sys.leaderDof(), nF = sys.followerDof();
   for (std::size_t k = 1; k < path.size(); ++k) {
-    if (detail::continuous(sys, path[k - 1], path[k], is, 1e300)) continue;
+    if (continuousOnEitherChart(sys, path[k - 1], path[k], detect)) continue;
     ++r.discontinuities_found;
     const VectorX& prev = path[k - 1];
     // 1) Re-solve the state: either arm fixed, the other by IK from the previous state; keep the candidate
     //    nearest the previous state that is valid and continuous.
-    if (!swapped_) {
-      SystemSettings ss = sys.settings();
-      ss.reachability_samples = 0;
-      swapped_ = std::make_shared<const BimanualSystem>(problem_.setup, problem_.world, sys.X_LR(), sys.follower(), ss);
-    }
     bool fixed = false;
     double best = 1e300;
     VectorX best_q;
@@ -196,18 +222,18 @@ bool Pipeline::correct(std::vector<VectorX>& path, PipelineResult& r) {
     q_part.resize(nF);
     if (sys.lift(path[k].head(nL), prev.tail(nF), ws_, q_part) == IkStatus::kSolved) {
       cand << path[k].head(nL), q_part;
-      if (detail::continuous(sys, prev, cand, is, 1e300) && sys.check(cand, ws_) == StateStatus::kValid) {
+      if (continuousOnEitherChart(sys, prev, cand, detect) && sys.check(cand, ws_) == StateStatus::kValid) {
         best = (cand - prev).cwiseAbs().maxCoeff();
         best_q = cand;
       }
     }
     // (b) roles swapped: the follower arm fixed, the leader arm re-solved from the previous leader
-    const VectorX sw = swapRoles(sys, path[k]);
-    const VectorX sw_prev = swapRoles(sys, prev);
+    const VectorX sw = swapped(sys, path[k]);
+    const VectorX sw_prev = swapped(sys, prev);
     q_part.resize(nL);
     if (swapped_->lift(sw.head(nF), sw_prev.tail(nL), ws_, q_part) == IkStatus::kSolved) {
       cand << q_part, path[k].tail(nF);
-      if (detail::continuous(sys, prev, cand, is, 1e300) && sys.check(cand, ws_) == StateStatus::kValid) {
+      if (continuousOnEitherChart(sys, prev, cand, detect) && swapped_->check(swapped(sys, cand), ws_) == StateStatus::kValid) {
         const double d = (cand - prev).cwiseAbs().maxCoeff();
         if (d < best) {
           best = d;
@@ -226,7 +252,7 @@ bool Pipeline::correct(std::vector<VectorX>& path, PipelineResult& r) {
       if (!e.reached) {
         seg.clear();
         e = interpolate(*swapped_, sw_prev, sw, 1.0, is, ws_, counters,
-                        [&](const VectorX& q) { seg.push_back(swapRoles(*swapped_, q)); });
+                        [&](const VectorX& q) { seg.push_back(swapped(*swapped_, q)); });
       }
       if (e.reached && !seg.empty()) {
         seg.pop_back();  // equals path[k]
@@ -303,16 +329,16 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
   // The follower is re-solved from each leader sample (warm IK from the previous sample), so every sample
   // satisfies the constraint at IK tolerance; the spline's follower value is only the predictor.
   // The seed is the spline's follower value at the sample (within ~1e-5 rad of the solution on dense paths).
-  VectorX q_F(nF);
+  // Where the path runs on the other chart (the follower near its singular set), the follower's sample is
+  // kept and the leader re-solved instead (projectOnConstraint).
   for (int k = 0; k < out.size(); ++k) {
-    const VectorX q_L = out.q.col(k).head(nL);
-    if (sys.lift(q_L, out.q.col(k).tail(nF), ws_, q_F) != IkStatus::kSolved) {
+    if (!projectOnConstraint(sys, dual(), out.q.col(k), ws_)) {
       r.status = PipelineStatus::kResidualViolated;
-      r.message = "follower re-solve failed at sample " + std::to_string(k) + " (t = " + std::to_string(out.time[static_cast<std::size_t>(k)]) + " s)";
+      r.message = "re-solve on the constraint failed at sample " + std::to_string(k) + " (t = " +
+                  std::to_string(out.time[static_cast<std::size_t>(k)]) + " s)";
       r.times.sample = since(t);
       return;
     }
-    out.q.col(k).tail(nF) = q_F;
   }
   r.times.sample = since(t);
   t = Clock::now();

@@ -220,6 +220,7 @@ std::int32_t RrtConnectPlanner::Tree::add(const VectorX& q, std::int32_t par) {
 
 RrtConnectPlanner::RrtConnectPlanner(std::shared_ptr<const BimanualSystem> system, PlannerSettings settings)
     : sys_(std::move(system)),
+      swapped_(makeRoleSwapped(*sys_)),
       settings_(settings),
       rng_(settings.seed),
       ws_(sys_->world(), settings.seed),
@@ -333,10 +334,11 @@ RrtConnectPlanner::Grow RrtConnectPlanner::grow(Tree& t, const VectorX& target, 
   InterpolationSettings is = settings_.interpolation;
   is.mode = settings_.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
   last = -1;
-  const EdgeOutcome e = interpolate(sys, from, target, fraction, is, ws_, r.stats.interpolation, [&](const VectorX& q) {
-    parent = t.add(q, parent);
-    last = parent;
-  });
+  const EdgeOutcome e = interpolateDual(sys, settings_.dual_chart ? swapped_.get() : nullptr, from, target, fraction, is,
+                                        ws_, r.stats.interpolation, [&](const VectorX& q) {
+                                          parent = t.add(q, parent);
+                                          last = parent;
+                                        });
   const double dt = seconds(te, Clock::now());
   (connect ? r.stats.time_connect : r.stats.time_extend) += dt;
   if (e.steps_valid == 0) return Grow::kTrapped;

@@ -36,13 +36,18 @@ void requireValidPath(const BimanualSystem& sys, const PlanResult& r, const Inte
   REQUIRE(r.status == PlanStatus::kSolved);
   REQUIRE(!r.path.empty());
   SystemWorkspace ws(sys.world());
+  // Paths run on both charts (PlannerSettings::dual_chart): every state is valid on at least one of them
+  // (limits, collision, and the chart's corrected arm outside the singularity margin).
+  const auto swapped = makeRoleSwapped(sys);
+  VectorX sw;
   for (std::size_t k = 0; k < r.path.size(); ++k) {
     const ConstraintResidual res = sys.residual(r.path[k]);
     REQUIRE(res.position_error <= 1e-10);
     REQUIRE(res.rotation_error <= 1e-10);
-    REQUIRE(sys.check(r.path[k], ws) == StateStatus::kValid);
+    swapRoles(sys, r.path[k], sw);
+    REQUIRE((sys.check(r.path[k], ws) == StateStatus::kValid || swapped->check(sw, ws) == StateStatus::kValid));
     if (k > 0) {
-      REQUIRE(detail::continuous(sys, r.path[k - 1], r.path[k], is, 1e300));
+      REQUIRE(continuousOnEitherChart(sys, r.path[k - 1], r.path[k], is));
     }
   }
 }

@@ -47,7 +47,7 @@ struct Query {
   std::uint64_t seed = 1;
   double time_limit = 10.0;  ///< s
   SamplerMode sampler = SamplerMode::kJoint;
-  int preimages = 8;
+  int preimages = 64;
   std::optional<Arm> leader;
   bool simplify = true;
   double control_rate = kDefaultControlRate;  ///< Hz

@@ -69,6 +69,7 @@ class BimanualSystem {
                  const Eigen::Isometry3d& X_LR, Arm leader, const SystemSettings& settings = {});
 
   [[nodiscard]] const BimanualSetup& setup() const { return *setup_; }
+  [[nodiscard]] std::shared_ptr<const BimanualSetup> setupPtr() const { return setup_; }
   [[nodiscard]] const CollisionWorld& world() const { return *world_; }
   [[nodiscard]] std::shared_ptr<const CollisionWorld> worldPtr() const { return world_; }
   [[nodiscard]] const SystemSettings& settings() const { return settings_; }
@@ -159,5 +160,21 @@ class BimanualSystem {
   Eigen::AlignedBox3d reach_box_;
   bool box_enabled_ = false;
 };
+
+/// The same system with the other arm leading (same setup, world, T and settings; no reachability box, the
+/// second chart of the manifold: it is regular where this system's follower is singular). States of one are
+/// the other's with the two parts exchanged (swapRoles).
+std::shared_ptr<const BimanualSystem> makeRoleSwapped(const BimanualSystem& sys);
+
+/// Puts a state sampled off the manifold (a spline sample) back on the constraint, in place: the follower
+/// re-solved from the leader by warm IK seeded with the sample's follower part; where that fails or lands
+/// more than `max_shift` (rad, inf norm) from the seed — a branch change, not a correction, as near the
+/// follower's singular set — and `swapped` is given, the leader re-solved from the follower on the other
+/// chart instead. False when neither works (q unchanged). No allocation.
+bool projectOnConstraint(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
+                         SystemWorkspace& ws, double max_shift = 0.02);
+
+/// A full state of `sys` ([leader; follower]) in the ordering of its role-swapped system ([follower; leader]).
+void swapRoles(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& q, VectorX& out);
 
 }  // namespace duet

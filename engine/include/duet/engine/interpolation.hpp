@@ -64,6 +64,25 @@ EdgeOutcome interpolate(const BimanualSystem& sys, const Eigen::Ref<const Vector
                         double fraction, const InterpolationSettings& s, SystemWorkspace& ws,
                         InterpolationCounters& counters, Emit&& emit);
 
+/// The same walk on both charts of the manifold: it starts on `sys`'s chart (its leader driving) and, when
+/// a step is refused for a reason the other chart may not have — the follower near its singularity, moving
+/// out of proportion to the leader (both are the chart's breakdown, not the manifold's), or its IK failing —
+/// it continues from the last state on `swapped`'s chart (the other arm driving, the first one solved by
+/// IK), and back, up to `max_switches` times. The target stays the same full state; with `fraction` < 1 the
+/// walk heads for the point at that fraction of the full joint-space way. States are emitted in `sys`'s
+/// ordering. Joint mode only: with `swapped` null or in Cartesian mode (whose predictor holds the leader's
+/// absolute orientation) this is interpolate(). No allocation.
+template <class Emit>
+EdgeOutcome interpolateDual(const BimanualSystem& sys, const BimanualSystem* swapped, const Eigen::Ref<const VectorX>& from,
+                            const Eigen::Ref<const VectorX>& to, double fraction, const InterpolationSettings& s,
+                            SystemWorkspace& ws, InterpolationCounters& counters, Emit&& emit, int max_switches = 4);
+
+/// Continuity of a step of a path made on either chart: some arm drove (its step within the driving bound
+/// of the mode) and the other moved at most jump_ratio times as much plus jump_floor. A branch switch of
+/// either arm breaks it. Used to find discontinuities in finished paths.
+bool continuousOnEitherChart(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& prev,
+                             const Eigen::Ref<const VectorX>& next, const InterpolationSettings& s);
+
 /// One corrector step with its validity check: the state at leader configuration q_L after `prev`, the
 /// follower solved by IK warm-started from the predicted follower `seed_F`. Writes the state into `out`.
 /// Exposed for benchmarks.

@@ -123,4 +123,55 @@ EdgeOutcome interpolate(const BimanualSystem& sys, const Eigen::Ref<const Vector
   return out;
 }
 
+template <class Emit>
+EdgeOutcome interpolateDual(const BimanualSystem& sys, const BimanualSystem* swapped, const Eigen::Ref<const VectorX>& from,
+                            const Eigen::Ref<const VectorX>& to, double fraction, const InterpolationSettings& s,
+                            SystemWorkspace& ws, InterpolationCounters& counters, Emit&& emit, int max_switches) {
+  if (!swapped || s.mode != PredictorMode::kJoint) return interpolate(sys, from, to, fraction, s, ws, counters, emit);
+  const int n = sys.dof();
+  // The target: `to`, or the point at `fraction` of the joint-space way (both arms) when the edge is cut.
+  VectorX target(n);
+  if (fraction >= 1.0) {
+    target = to;
+  } else {
+    for (int i = 0; i < n; ++i) {
+      const double x = to[i] - from[i];
+      target[i] = from[i] + fraction * (sys.wraps(i) ? wrapAngle(x) : x);
+    }
+  }
+  EdgeOutcome total;
+  VectorX cur = from;
+  VectorX a(n), b(n), back(n);
+  bool primary = true;
+  for (int switches = 0;; ++switches) {
+    EdgeOutcome e;
+    if (primary) {
+      a = cur;  // interpolate reads its start throughout the walk: not `cur`, which the walk advances
+      e = interpolate(sys, a, target, 1.0, s, ws, counters, [&](const VectorX& q) {
+        emit(q);
+        cur = q;
+      });
+    } else {
+      swapRoles(sys, cur, a);
+      swapRoles(sys, target, b);
+      e = interpolate(*swapped, a, b, 1.0, s, ws, counters, [&](const VectorX& q) {
+        swapRoles(*swapped, q, back);
+        emit(static_cast<const VectorX&>(back));
+        cur = back;
+      });
+    }
+    total.steps_valid += e.steps_valid;
+    total.stop = e.stop;
+    if (e.reached) {
+      total.reached = fraction >= 1.0;
+      total.stop = StateStatus::kValid;
+      return total;
+    }
+    const bool chart_breakdown =
+        e.stop == StateStatus::kJump || e.stop == StateStatus::kSingular || e.stop == StateStatus::kIkFailed;
+    if (!chart_breakdown || switches >= max_switches || (switches > 0 && e.steps_valid == 0)) return total;
+    primary = !primary;
+  }
+}
+
 }  // namespace duet

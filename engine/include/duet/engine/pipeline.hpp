@@ -73,6 +73,7 @@ struct PipelineResult {
   int shortcuts = 0;
   int replans = 0;                  ///< replans after failed final checks
   int densify_retries = 0;          ///< re-interpolations done after a collision of the sampled trajectory
+  int slowdowns = 0;                ///< retimings with scaled limits after a sampled limit excess
   PipelineTimes times;
 };
 
@@ -101,8 +102,11 @@ class Pipeline {
   void retimeAndVerify(const std::vector<VectorX>& path, PipelineResult& r);
 
  private:
+  [[nodiscard]] const BimanualSystem* dual() const;  // the second chart when the planner walks both
+  void retimeSlowerIfOverLimits(const std::vector<VectorX>& path, PipelineResult& r);
+
   Problem problem_;
-  std::shared_ptr<const BimanualSystem> swapped_;  // the same problem with the other arm leading (lazy)
+  std::shared_ptr<const BimanualSystem> swapped_;  // the same problem with the other arm leading
   PipelineSettings settings_;
   SystemWorkspace ws_;
   std::mt19937_64 rng_;

@@ -66,12 +66,16 @@ struct PlannerSettings {
   /// Use leader samples whose follower lift failed as extension directions (follower part uniform) instead
   /// of discarding them. The tree stays on the manifold either way.
   bool unlifted_samples = true;
+  /// Joint mode: walk edges on both charts of the manifold (interpolateDual): where the follower nears its
+  /// singular set the other arm drives, so the trees cross the follower's branch boundaries instead of
+  /// stopping at them.
+  bool dual_chart = true;
   SamplerMode sampler = SamplerMode::kJoint;
   OrientationConstraint orientation;        ///< Cartesian mode only
   /// Workspace box of the Cartesian sampler (world frame); empty = the system's reachability box.
   Eigen::AlignedBox3d cartesian_box;
   InterpolationSettings interpolation;
-  int max_preimages = 8;                    ///< N valid start/goal states generated from a pose
+  int max_preimages = 64;                   ///< N valid start/goal states generated from a pose (UR5: 8 x 8 branches)
   double preimage_distinct = 0.1;           ///< rad (inf norm): preimages closer than this are one state
   const std::atomic<bool>* cancel = nullptr;  ///< set from another thread to stop
 };
@@ -153,6 +157,7 @@ class RrtConnectPlanner {
   void extractPath(const Tree& a, std::int32_t ia, const Tree& b, std::int32_t ib, bool a_is_start, PlanResult& r) const;
 
   std::shared_ptr<const BimanualSystem> sys_;
+  std::shared_ptr<const BimanualSystem> swapped_;  // the other chart (dual_chart)
   PlannerSettings settings_;
   std::mt19937_64 rng_;
   SystemWorkspace ws_;
