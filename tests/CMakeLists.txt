@@ -23,6 +23,10 @@ foreach(module kinematics collision trajectory engine tools)
   duet_set_warnings(duet_tests_${module})
   add_test(NAME ${module} COMMAND duet_tests_${module})
 endforeach()
+# The tools tests run the built duet program.
+if(TARGET duet_tests_tools AND TARGET duet_cli)
+  add_dependencies(duet_tests_tools duet_cli)
+endif()
 
 # Per-test-directory CMake fragments (consumer build, CLI tests, ...).
 file(GLOB extra_cmake CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cmake")

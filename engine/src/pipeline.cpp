@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace duet {
 
@@ -293,8 +294,10 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
     const ToppraResult res = toppra.retime(spline, toppra_ws_);
     if (res.status != ToppraStatus::kOk && res.status != ToppraStatus::kZeroLengthPath) {
       r.status = PipelineStatus::kRetimingFailed;
-      r.message = std::string("TOPP-RA: ") + to_string(res.status) + " at stage " + std::to_string(res.stage) +
-                  (res.status == ToppraStatus::kInvalidInput ? std::string(" (") + to_string(res.reason) + ")" : "");
+      const bool staged = res.status == ToppraStatus::kInfeasibleAtStage || res.status == ToppraStatus::kStalledAtStage;
+      r.message = std::string("TOPP-RA: ") + to_string(res.status) + (staged ? " " + std::to_string(res.stage) : "") +
+                  (res.status == ToppraStatus::kInvalidInput ? std::string(" (") + to_string(res.reason) + ")" : "") +
+                  " (check the velocity and acceleration limits)";
       return;
     }
     const TrajectoryStatus ts = traj.assign(spline, res);
@@ -314,6 +317,15 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
     out.qdd = Eigen::MatrixXd::Zero(n, 1);
   } else {
     const int count = traj.sampleCount(settings_.control_rate);
+    if (count > settings_.max_samples) {
+      r.status = PipelineStatus::kRetimingFailed;
+      r.duration = traj.duration();
+      r.message = "the retimed trajectory lasts " + std::to_string(traj.duration()) + " s: " +
+                  (count == std::numeric_limits<int>::max() ? std::string("too many") : std::to_string(count)) +
+                  " samples at " + std::to_string(settings_.control_rate) + " Hz exceed max_samples = " +
+                  std::to_string(settings_.max_samples) + " (check the velocity and acceleration limits)";
+      return;
+    }
     out.time.assign(static_cast<std::size_t>(count), 0.0);
     out.q.resize(n, count);
     out.qd.resize(n, count);

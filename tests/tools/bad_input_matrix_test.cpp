@@ -677,6 +677,30 @@ TEST_CASE("duet plan exits 1 with the timeout status on an unsolvable query and 
   CHECK_FALSE(fs::exists(out / "trajectory.csv"));
 }
 
+TEST_CASE("duet plan exits 1 with retiming failed naming the duration and the sample cap for tiny positive limits",
+          "[tools][bad_input]") {
+  // 1e-6 rad/s^2: a trajectory of thousands of seconds (refused by the sample cap before any storage is
+  // allocated); 1e-9: the retimer's LPs become numerically infeasible. Both are retiming failures.
+  const std::pair<double, const char*> cases[] = {{1e-6, "exceed max_samples = 600000"}, {1e-9, "TOPP-RA: "}};
+  for (const auto& [limit, needle] : cases) {
+    json setup = ur5Setup();
+    for (const char* a : {"left", "right"}) setup["arms"][a]["acceleration_limits"] = {limit, limit, limit, limit, limit, limit};
+    json q = ur5Query();
+    const json rec = platformQuery("dual_ur5", "ur5_sparse", "T1");
+    q["start"] = {{"pose", rec.at("start").at("leader_tool")}};
+    q["goal"] = {{"pose", rec.at("goal").at("leader_tool")}};
+    q["setup"] = writeJson("tiny_limits_setup.json", setup);
+    const fs::path out = scratch() / "tiny_limits_out";
+    const CliRun r = runDuet({"plan", writeJson("tiny_limits_query.json", q), "--out", out.string()});
+    INFO("limit " << limit << "\n" << r.out << r.err);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out, Catch::Contains("retiming failed"));
+    CHECK_THAT(r.out, Catch::Contains(needle));
+    CHECK_THAT(r.out, Catch::Contains("check the velocity and acceleration limits"));
+    CHECK_FALSE(fs::exists(out / "trajectory.csv"));
+  }
+}
+
 TEST_CASE("duet plan of a goal equal to the start writes a verified zero-length trajectory of one sample",
           "[tools][bad_input]") {
   for (const bool as_pose : {false, true}) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace duet {
 
@@ -102,8 +103,10 @@ void Trajectory::sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eige
 int Trajectory::sampleCount(double rate_hz) const {
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) return 0;
   // Samples at k / rate for k < ceil(T rate), then T itself.
-  const double periods = duration() * rate_hz;
-  return static_cast<int>(std::ceil(periods - 1e-9)) + 1;
+  // Saturates at INT_MAX for trajectories too long to sample (callers cap the count before allocating).
+  const double periods = std::ceil(duration() * rate_hz - 1e-9);
+  if (!(periods < static_cast<double>(std::numeric_limits<int>::max() - 1))) return std::numeric_limits<int>::max();
+  return static_cast<int>(periods) + 1;
 }
 
 TrajectoryStatus Trajectory::sampleAtRate(std::span<double> times, Eigen::Ref<Eigen::MatrixXd> q,

@@ -22,6 +22,10 @@ struct PipelineSettings {
   int shortcut_attempts = 60;        ///< random shortcut attempts
   double shortcut_time_limit = 0.05; ///< s, wall-time budget of shortcutting
   double control_rate = kDefaultControlRate;  ///< Hz
+  /// Largest number of samples a trajectory may have (600 000 = 10 min at 1 kHz, ~200 MB for 14 joints):
+  /// a longer one (e.g. from absurdly small velocity limits) is refused with kRetimingFailed before any
+  /// sample storage is allocated.
+  int max_samples = 600000;
   ToppraSettings toppra;
   /// Relative tolerance of the sampled velocity/acceleration check (|qd| <= (1 + tol) v_max).
   double limit_tolerance = 1e-3;

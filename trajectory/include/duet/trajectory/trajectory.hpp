@@ -58,7 +58,7 @@ class Trajectory {
               Eigen::Ref<Eigen::VectorXd> qdd) const;
 
   /// Samples at times k / rate_hz, k = 0, 1, ..., plus a last sample exactly at T (no duplicate if T is a
-  /// multiple of the period): sampleCount(rate_hz) samples.
+  /// multiple of the period): sampleCount(rate_hz) samples, saturated at INT_MAX (check before allocating).
   [[nodiscard]] int sampleCount(double rate_hz = kDefaultControlRate) const;
   /// Writes sampleCount(rate_hz) samples into caller storage: times[k], and column k of q, qd, qdd (each
   /// dof() x >= count). Allocation-free.
