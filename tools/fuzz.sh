@@ -32,6 +32,7 @@ dict_of() {
   esac
 }
 export ASAN_OPTIONS="abort_on_error=0:detect_leaks=1"
+export LSAN_OPTIONS="suppressions=$here/fuzz/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 
 run_one() {

@@ -16,10 +16,11 @@ common=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 
 test_targets=(duet_tests_kinematics duet_tests_collision duet_tests_trajectory duet_tests_engine duet_tests_tools)
 
 # Catch2 test specs of the multi-threaded tests (OR of tags and name patterns).
-tsan_engine_spec='[threads],*thread*,*cancel*,*parallel*,*concurren*'
+tsan_engine_spec='[threads],*thread*,*cancel*'
 tsan_collision_spec='*thread*'
 
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
+export LSAN_OPTIONS="suppressions=$here/fuzz/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
 

@@ -52,7 +52,9 @@ Expected<TriangleMesh> loadObjMesh(const std::string& path, const Eigen::Vector3
       Eigen::Vector3d p;
       if (!(ls >> p.x() >> p.y() >> p.z()) || !p.allFinite())
         return LoadError{path, where, line, "expected a vertex 'v x y z' with finite coordinates"};
-      mesh.vertices.push_back(p.cwiseProduct(scale));
+      const Eigen::Vector3d scaled = p.cwiseProduct(scale);
+      if (!scaled.allFinite()) return LoadError{path, where, line, "vertex overflows when scaled"};
+      mesh.vertices.push_back(scaled);
     } else if (tag == "f") {
       corners.clear();
       std::string token;

@@ -90,6 +90,19 @@ Expected<RobotModel> RobotModel::fromUrdfString(const std::string& xml, const st
     if (!urdf_model)
       return LoadError{source_name, "robot", "", "malformed URDF: " + (handler.messages.empty() ? std::string("parse failed") : handler.messages)};
   }
+  // urdfdom links own their children and see their parent weakly; a joint whose parent is its own child (or a
+  // longer joint cycle, which urdfdom accepts) makes links own themselves, and the model would leak on every
+  // such file. Cut the child lists on every exit (nothing below needs them after the chain is built).
+  struct CycleBreaker {
+    const urdf::ModelInterfaceSharedPtr& m;
+    ~CycleBreaker() {
+      for (auto& entry : m->links_) {
+        if (!entry.second) continue;
+        entry.second->child_links.clear();
+        entry.second->child_joints.clear();
+      }
+    }
+  } cycle_breaker{urdf_model};
 
   auto base = urdf_model->getLink(base_link);
   if (!base) return LoadError{source_name, "base link", base_link, "no such link"};
@@ -178,6 +191,11 @@ Expected<RobotModel> RobotModel::fromUrdfString(const std::string& xml, const st
   // Adds `link` and, recursively, every off-chain child attached by a fixed joint.
   std::function<std::optional<LoadError>(const urdf::Link&, int, const Eigen::Isometry3d&, bool)> addLink;
   addLink = [&](const urdf::Link& link, int joint, const Eigen::Isometry3d& X_JL, bool on_chain) -> std::optional<LoadError> {
+    // urdfdom accepts a cycle of fixed joints and a link named as the child of two joints; following either
+    // would recurse forever or add the link twice.
+    if (model.linkIndex(link.name) >= 0)
+      return LoadError{source_name, "link '" + link.name + "'", "",
+                       "reached twice through fixed joints (a joint cycle or a link with two parent joints)"};
     LinkInfo info;
     info.name = link.name;
     info.joint = joint;
