@@ -58,7 +58,7 @@ struct PlannerSettings {
   std::uint64_t seed = 1;
   double time_limit = 10.0;                 ///< s of wall time
   std::uint64_t max_iterations = 10000000;  ///< RRT-Connect iterations
-  std::size_t max_nodes = 400000;           ///< both trees together
+  std::size_t max_nodes = 1500000;          ///< both trees together (~300 B per node: 1.5 M ~ 450 MB)
   std::size_t reserve_nodes = 20000;        ///< arena reservation per tree
   double range = 1.2;                       ///< rad: leader joint distance (2-norm) of one extend (joint mode)
   double cartesian_range = 0.3;             ///< m: leader tool distance of one extend (Cartesian mode)
