@@ -19,7 +19,7 @@ namespace duet {
 struct PipelineSettings {
   PlannerSettings planner;
   bool simplify = true;              ///< shortcutting on/off (the paper's ablation)
-  int shortcut_attempts = 60;        ///< random shortcut attempts
+  int shortcut_attempts = 150;       ///< random shortcut attempts
   double shortcut_time_limit = 0.05; ///< s, wall-time budget of shortcutting
   double control_rate = kDefaultControlRate;  ///< Hz
   /// Largest number of samples a trajectory may have (600 000 = 10 min at 1 kHz, ~200 MB for 14 joints):
