@@ -12,8 +12,9 @@ jobs="$(nproc)"
 
 # Asserts stay on (no NDEBUG) and -O1 keeps the build and the tests quick enough for CI.
 common=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g" -DDUET_WERROR=ON
-        -DDUET_BUILD_BENCHMARKS=OFF -DDUET_BUILD_TOOLS=OFF)
-test_targets=(duet_tests_kinematics duet_tests_collision duet_tests_trajectory duet_tests_engine duet_tests_tools)
+        -DDUET_BUILD_BENCHMARKS=OFF)
+# The tools tests run the duet program (bad-input matrix), so it is built and instrumented too.
+test_targets=(duet_tests_kinematics duet_tests_collision duet_tests_trajectory duet_tests_engine duet_tests_tools duet_cli)
 
 # Catch2 test specs of the multi-threaded tests (OR of tags and name patterns).
 tsan_engine_spec='[threads],*thread*,*cancel*'
@@ -32,7 +33,7 @@ run_asan() {
   cmake -S "$here" -B "$b" "${common[@]}" -DDUET_SANITIZE=address,undefined >/dev/null
   cmake --build "$b" --target "${test_targets[@]}" -j "$jobs"
   # consumer_build installs and builds an outside project (a packaging check, nothing to instrument);
-  # viewer_browser is JavaScript (not registered without DUET_BUILD_TOOLS).
+  # viewer_browser is JavaScript in Chromium (nothing to instrument).
   ctest --test-dir "$b" --output-on-failure -j "$jobs" -E '^(consumer_build|viewer_browser)$'
   echo "sanitize: asan+ubsan passed in $(( $(stamp) - t0 )) s"
 }
@@ -40,7 +41,7 @@ run_asan() {
 run_tsan() {
   local b="$here/build-tsan" t0
   t0=$(stamp)
-  cmake -S "$here" -B "$b" "${common[@]}" -DDUET_SANITIZE=thread >/dev/null
+  cmake -S "$here" -B "$b" "${common[@]}" -DDUET_BUILD_TOOLS=OFF -DDUET_SANITIZE=thread >/dev/null
   cmake --build "$b" --target duet_tests_engine duet_tests_collision -j "$jobs"
   "$b/tests/duet_tests_engine" "$tsan_engine_spec"
   "$b/tests/duet_tests_collision" "$tsan_collision_spec"
