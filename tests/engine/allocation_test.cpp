@@ -144,7 +144,7 @@ TEST_CASE("sampling a retimed path with the follower re-solved and checked at ev
   };
   // The pipeline's processed path (shortcut, discontinuities corrected), as retimeAndVerify gets it.
   PipelineSettings ps;
-  ps.planner.time_limit = 30.0;
+  ps.planner.time_limit = 30.0 * test::kTimeScale;
   Pipeline pipe(p, ps);
   const PipelineResult run = pipe.run(endpoint("top"), endpoint("middle"));
   REQUIRE(run.status == PipelineStatus::kVerified);

@@ -98,7 +98,7 @@ TEST_CASE("baseline paths on obstacle-free UR5 and Gen3 pose queries satisfy the
       const Eigen::Isometry3d Xb = sys.leaderToolPose(b.head(sys.leaderDof()));
       PlannerSettings s;
       s.seed = static_cast<std::uint64_t>(n + 1);
-      s.time_limit = 2.0;
+      s.time_limit = 2.0 * test::kTimeScale;
       NaiveBaselinePlanner baseline(p.system, s);
       const BaselineResult r = baseline.plan(Endpoint::pose(Xa), Endpoint::pose(Xb));
       ++total;
@@ -253,7 +253,7 @@ TEST_CASE("the same seed gives the same baseline result, also from a reused inst
     const Endpoint g = Endpoint::pose(sys.leaderToolPose(b.head(sys.leaderDof())));
     PlannerSettings ps;
     ps.seed = static_cast<std::uint64_t>(10 + n);
-    ps.time_limit = 5.0;
+    ps.time_limit = 5.0 * test::kTimeScale;
     NaiveBaselinePlanner b1(p.system, ps), b2(p.system, ps);
     const BaselineResult r1 = b1.plan(s, g);
     const BaselineResult r2 = b2.plan(s, g);

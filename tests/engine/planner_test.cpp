@@ -61,7 +61,7 @@ TEST_CASE("planning succeeds on each iiwa shelves query for 10 of 10 seeds, with
     for (std::uint64_t seed = 1; seed <= 10; ++seed) {
       PlannerSettings s;
       s.seed = seed;
-      s.time_limit = 30.0;
+      s.time_limit = 30.0 * test::kTimeScale;
       RrtConnectPlanner planner(p.system, s);
       const PlanResult r = planner.plan(keyConfiguration(p, from), keyConfiguration(p, to));
       INFO(from << " -> " << to << " seed " << seed << ": " << to_string(r.status) << " " << r.message << " iterations "
@@ -144,7 +144,7 @@ TEST_CASE("random pose queries on the Gen3 and UR5 setups give valid, continuous
       const Eigen::Isometry3d Xb = sys.leaderToolPose(b.head(sys.leaderDof()));
       PlannerSettings s;
       s.seed = static_cast<std::uint64_t>(n + 1);
-      s.time_limit = 2.0;
+      s.time_limit = 2.0 * test::kTimeScale;
       RrtConnectPlanner planner(p.system, s);
       const PlanResult r = planner.plan(Endpoint::pose(Xa), Endpoint::pose(Xb));
       ++total;
@@ -237,7 +237,7 @@ TEST_CASE("cancellation from another thread returns promptly with the cancelled 
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stopper.join();
   if (r.status == PlanStatus::kSolved) {
-    CHECK(elapsed < 0.2);  // solved before the cancel arrived: nothing to check
+    CHECK(elapsed < 0.2 * test::kTimeScale);  // solved before the cancel arrived: nothing to check
   } else {
     REQUIRE(r.status == PlanStatus::kCancelled);
     REQUIRE(r.stats.iterations > 0);
@@ -305,7 +305,7 @@ TEST_CASE("pipelines on all three setups give verified trajectories with the res
       }
       PipelineSettings s;
       s.planner.seed = static_cast<std::uint64_t>(n + 1);
-      s.planner.time_limit = 2.0;
+      s.planner.time_limit = 2.0 * test::kTimeScale;
       Pipeline pipe(p, s);
       const PipelineResult r = pipe.run(a, b);
       INFO(c[0] << " query " << n << ": " << to_string(r.status) << " " << r.message);

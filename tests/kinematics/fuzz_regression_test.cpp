@@ -14,6 +14,13 @@ using namespace duet;
 
 namespace {
 
+// "<prefix><i>" built by appending: GCC 12's -Wrestrict misfires on `linkName('l', i)` at -O2.
+std::string linkName(char prefix, int i) {
+  std::string out(1, prefix);
+  out.append(std::to_string(i));
+  return out;
+}
+
 struct FuzzInput {
   std::string base_link, tip_link, xml;
 };
@@ -83,7 +90,7 @@ TEST_CASE("a joint cycle is rejected when the chain runs into it and ignored whe
     const int loop_end = std::uniform_int_distribution<int>(k, n)(rng);    // l<k> .. l<loop_end> form a cycle
     const int tip = std::uniform_int_distribution<int>(0, n)(rng);
     INFO("trial " << trial << ": n " << n << ", joint " << k << " parent l" << loop_end << ", tip l" << tip);
-    auto m = RobotModel::fromUrdfString(chainUrdf(n, k, loop_end), "l0", "l" + std::to_string(tip), "cycle.urdf", ".");
+    auto m = RobotModel::fromUrdfString(chainUrdf(n, k, loop_end), "l0", linkName('l', tip), "cycle.urdf", ".");
     if (tip >= k) {
       // Walking up from the tip enters the cycle and never reaches the base.
       REQUIRE_FALSE(m.ok());
@@ -117,15 +124,15 @@ TEST_CASE("fixed joints that form a cycle or give a link two parents are rejecte
     std::ostringstream extra;
     for (int i = 1; i <= m; ++i) extra << "  <link name=\"f" << i << "\"/>\n";
     for (int i = 1; i <= m; ++i)
-      extra << "  <joint name=\"fj" << i << "\" type=\"fixed\"><parent link=\"" << (i == 1 ? "l" + std::to_string(c) : "f" + std::to_string(i - 1))
+      extra << "  <joint name=\"fj" << i << "\" type=\"fixed\"><parent link=\"" << (i == 1 ? linkName('l', c) : linkName('f', i - 1))
             << "\"/><child link=\"f" << i << "\"/></joint>\n";
-    const std::string closing_parent = cycle ? "f" + std::to_string(m) : "l" + std::to_string(other);
+    const std::string closing_parent = cycle ? linkName('f', m) : linkName('l', other);
     extra << "  <joint name=\"close\" type=\"fixed\"><parent link=\"" << closing_parent << "\"/><child link=\"f" << back
           << "\"/></joint>\n";
     xml.insert(xml.rfind("</robot>"), extra.str());
     INFO("trial " << trial << ": n " << n << ", off l" << c << ", " << m << " fixed links, back to f" << back
-                  << (cycle ? " (cycle)" : " (second parent l" + std::to_string(other) + ")"));
-    auto model = RobotModel::fromUrdfString(xml, "l0", "l" + std::to_string(n), "cycle.urdf", ".");
+                  << (cycle ? " (cycle)" : " (second parent " + linkName('l', other) + ")"));
+    auto model = RobotModel::fromUrdfString(xml, "l0", linkName('l', n), "cycle.urdf", ".");
     REQUIRE_FALSE(model.ok());
     CHECK(model.error().message.find("reached twice") != std::string::npos);
   }

@@ -7,4 +7,13 @@ std::string robotsPath(const std::string& relative);
 /// Absolute path under the source tree / the build tree.
 std::string sourcePath(const std::string& relative);
 std::string binaryPath(const std::string& relative);
+
+/// Factor for wall-clock planning limits in tests: 1 in optimized builds, 20 under AddressSanitizer or
+/// ThreadSanitizer or without optimization, where planning runs 5-20x slower (and CI runs two tests at
+/// once). Limits only: what a test asserts does not change with it.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || !defined(__OPTIMIZE__)
+inline constexpr double kTimeScale = 20.0;
+#else
+inline constexpr double kTimeScale = 1.0;
+#endif
 }  // namespace duet::test

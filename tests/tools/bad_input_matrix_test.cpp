@@ -679,9 +679,10 @@ TEST_CASE("duet plan exits 1 with the timeout status on an unsolvable query and 
 
 TEST_CASE("duet plan exits 1 with retiming failed naming the duration and the sample cap for tiny positive limits",
           "[tools][bad_input]") {
-  // 1e-6 rad/s^2: a trajectory of thousands of seconds (refused by the sample cap before any storage is
-  // allocated); 1e-9: the retimer's LPs become numerically infeasible. Both are retiming failures.
-  const std::pair<double, const char*> cases[] = {{1e-6, "exceed max_samples = 600000"}, {1e-9, "TOPP-RA: "}};
+  // 1e-6 rad/s^2: a trajectory of thousands of seconds, refused by the sample cap before any storage is
+  // allocated; 1e-9: the same, or (depending on the path) the retimer's LPs become numerically infeasible.
+  // Both are retiming failures that point at the limits.
+  const std::pair<double, const char*> cases[] = {{1e-6, "exceed max_samples = 600000"}, {1e-9, "retiming failed ("}};
   for (const auto& [limit, needle] : cases) {
     json setup = ur5Setup();
     for (const char* a : {"left", "right"}) setup["arms"][a]["acceleration_limits"] = {limit, limit, limit, limit, limit, limit};
@@ -690,6 +691,7 @@ TEST_CASE("duet plan exits 1 with retiming failed naming the duration and the sa
     q["start"] = {{"pose", rec.at("start").at("leader_tool")}};
     q["goal"] = {{"pose", rec.at("goal").at("leader_tool")}};
     q["setup"] = writeJson("tiny_limits_setup.json", setup);
+    q["options"]["time_limit"] = 5.0 * test::kTimeScale;
     const fs::path out = scratch() / "tiny_limits_out";
     const CliRun r = runDuet({"plan", writeJson("tiny_limits_query.json", q), "--out", out.string()});
     INFO("limit " << limit << "\n" << r.out << r.err);
