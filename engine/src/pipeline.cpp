@@ -55,6 +55,7 @@ PipelineResult Pipeline::run(const Endpoint& start, const Endpoint& goal) {
   PipelineResult r = runOnce(start, goal, settings_.planner.seed, settings_.planner.time_limit);
   for (int k = 1; k <= settings_.replans; ++k) {
     if (r.status != PipelineStatus::kCollision && r.status != PipelineStatus::kDiscontinuity &&
+        r.status != PipelineStatus::kLimitViolated &&
         r.status != PipelineStatus::kResidualViolated)
       break;
     const double left = settings_.planner.time_limit - since(t0);
@@ -121,7 +122,7 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
   // re-interpolation of every pair) and retime again: the spline's deviation shrinks with the spacing.
   InterpolationSettings is = settings_.planner.interpolation;
   is.mode = PredictorMode::kJoint;
-  for (int retry = 0; retry < settings_.densify_retries && r.status == PipelineStatus::kCollision; ++retry) {
+  for (int retry = 0; retry < settings_.densify_retries && r.spline_deviation; ++retry) {
     is.joint_step *= 0.5;
     InterpolationCounters counters;
     std::vector<VectorX> dense{path.front()};
@@ -276,6 +277,7 @@ bool Pipeline::correct(std::vector<VectorX>& path, PipelineResult& r) {
 
 void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult& r) {
   r.message.clear();
+  r.spline_deviation = false;
   const BimanualSystem& sys = *problem_.system;
   const int n = sys.dof(), nL = sys.leaderDof(), nF = sys.followerDof();
   auto t = Clock::now();
@@ -372,6 +374,7 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
     if (!sys.leaderModel().withinLimits(q.head(nL), 1e-9) || !sys.followerModel().withinLimits(q.tail(nF), 1e-9)) {
       r.status = PipelineStatus::kLimitViolated;
       r.message = "position limit exceeded at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
+      r.spline_deviation = true;
       r.times.verify = since(t);
       return;
     }
@@ -383,6 +386,7 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
       if (!sys.world().isValid(ws_.q_left, ws_.q_right, ws_.collision)) {
         CollisionReport report;
         sys.world().check(ws_.q_left, ws_.q_right, ws_.collision, report);
+        r.spline_deviation = true;
         r.status = PipelineStatus::kCollision;
         r.message = "collision at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
         if (!report.pairs.empty()) r.message += ": " + report.pairs.front().first + " vs " + report.pairs.front().second;

@@ -34,8 +34,8 @@ struct PipelineSettings {
   /// Collision resolution of the final check: a sample is checked whenever some joint moved more than this
   /// (rad) since the last checked sample; the last sample is always checked.
   double collision_resolution = 0.01;
-  /// When the sampled trajectory collides (the spline cuts a corner), the path is re-interpolated with half
-  /// the step and retimed, up to this many times.
+  /// When the sampled trajectory collides or passes a position limit (the spline cuts a corner or
+  /// overshoots), the path is re-interpolated with half the step and retimed, up to this many times.
   int densify_retries = 3;
   /// Replans (with derived seeds, within the planner's time limit) after a trajectory failed the final check.
   int replans = 2;
@@ -78,6 +78,9 @@ struct PipelineResult {
   int replans = 0;                  ///< replans after failed final checks
   int densify_retries = 0;          ///< re-interpolations done after a collision of the sampled trajectory
   int slowdowns = 0;                ///< retimings with scaled limits after a sampled limit excess
+  /// The last check failed where the spline left the path's states: a sample in collision or beyond a
+  /// position limit (cured by re-interpolating the path denser, densify_retries).
+  bool spline_deviation = false;
   PipelineTimes times;
 };
 
