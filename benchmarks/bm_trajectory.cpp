@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "bm_support.hpp"
 #include "duet/engine/pipeline.hpp"
 #include "duet/kinematics/lie.hpp"
 
@@ -25,13 +26,7 @@ namespace {
 const std::string kRobots = DUET_ROBOTS_DIR;
 
 duet::Problem loadSetup(const std::string& setup, const std::string& scene, const std::string& transform) {
-  duet::ProblemSpec spec;
-  spec.setup_file = kRobots + "/setups/" + setup + ".json";
-  spec.scene_file = kRobots + "/scenes/" + scene + ".json";
-  spec.transform = transform;
-  auto p = duet::loadProblem(spec);
-  if (!p.ok()) throw std::runtime_error(p.error().describe());
-  return std::move(p).value();
+  return duet::bench::loadRobotsProblem(setup, scene, transform);
 }
 
 duet::VectorX jsonVector(const nlohmann::json& a) {
