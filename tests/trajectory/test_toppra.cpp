@@ -280,10 +280,10 @@ TEST_CASE("retiming within the reserved size allocates nothing", "[toppra][alloc
   std::mt19937_64 rng(11);
   PathSpline p;
   REQUIRE(p.build(duet::test::randomWalkWaypoints(rng, 14, 30)) == PathStatus::kOk);
-  ToppraWorkspace ws(1000);
   ToppraSettings st;
   st.num_gridpoints = 1000;
   const Toppra toppra(duet::test::randomLimits(rng, 14), st);
+  ToppraWorkspace ws(toppra.gridpointCount(p));  // the knot grid: 1000 plus up to one point per knot
   REQUIRE(toppra.retime(p, ws).status == ToppraStatus::kOk);  // warm-up
   duet::test::AllocationScope scope;
   double total = 0.0;

@@ -17,6 +17,14 @@ const char* to_string(Discretization d) {
   return "unknown";
 }
 
+const char* to_string(GridMode g) {
+  switch (g) {
+    case GridMode::kKnots: return "knots";
+    case GridMode::kUniform: return "uniform";
+  }
+  return "unknown";
+}
+
 const char* to_string(ToppraStatus s) {
   switch (s) {
     case ToppraStatus::kOk: return "ok";
@@ -45,8 +53,8 @@ void ToppraWorkspace::reserve(int max_gridpoints) {
   if (max_gridpoints <= capacity_) return;
   const auto n = static_cast<std::size_t>(max_gridpoints);
   for (auto* v : {&alpha_, &beta_}) v->reserve(n * kMaxDof);
-  for (auto* v : {&s_, &xv_, &hi_, &x_, &u_, &sdot_, &t_}) v->reserve(n);
-  const auto rows = static_cast<std::size_t>(2 * kMaxDof + 1);
+  for (auto* v : {&s_, &xv_, &xm_, &hi_, &x_, &u_, &sdot_, &t_}) v->reserve(n);
+  const auto rows = static_cast<std::size_t>(2 * kMaxDof + 2);
   for (auto* v : {&rp_, &rq_, &rlo_, &rhi_}) v->reserve(rows);
   rid_.reserve(rows);
   capacity_ = max_gridpoints;
@@ -57,17 +65,51 @@ void ToppraWorkspace::resize(int gridpoints, int dof) {
   const auto n = static_cast<std::size_t>(gridpoints);
   alpha_.resize(n * static_cast<std::size_t>(dof));
   beta_.resize(n * static_cast<std::size_t>(dof));
-  for (auto* v : {&s_, &xv_, &hi_, &x_, &u_, &sdot_, &t_}) v->resize(n);
-  const auto rows = static_cast<std::size_t>(2 * dof + 1);
+  for (auto* v : {&s_, &xv_, &xm_, &hi_, &x_, &u_, &sdot_, &t_}) v->resize(n);
+  const auto rows = static_cast<std::size_t>(2 * dof + 2);
   for (auto* v : {&rp_, &rq_, &rlo_, &rhi_}) v->resize(rows);
   rid_.resize(rows);
 }
 
-int Toppra::gridpointCount(const PathSpline& path) const {
+int Toppra::resolution(const PathSpline& path) const {
   if (settings_.num_gridpoints != 0) return settings_.num_gridpoints;
   const int segs = std::max(1, static_cast<int>(path.knots().size()) - 1);
   return std::clamp(ToppraSettings::kAutoPerSegment * segs + 1, ToppraSettings::kAutoMinGridpoints,
                     ToppraSettings::kAutoMaxGridpoints);
+}
+
+double Toppra::fillDensity(const PathSpline& path) const {
+  const auto knots = static_cast<long long>(path.knots().size());
+  long long intervals = resolution(path) - 1;  // D: the uniform grid's interval count, spacing L / D
+  if (settings_.num_gridpoints == 0) {
+    // Automatic: sum_k ceil(h_k D / L) < D + knots - 1, so D <= cap - knots keeps the count <= cap.
+    intervals = std::min(intervals, ToppraSettings::kAutoMaxGridpoints - knots);
+    if (intervals < 1) return 0.0;  // more knots than the cap: the knots only
+  }
+  return static_cast<double>(intervals) / path.length();
+}
+
+namespace {
+
+// Intervals of the knot grid in a segment of length h at density intervals per unit of s: ceil(h * density), at
+// least 1. The 1e-9 keeps an exact multiple of the spacing from getting an extra interval by rounding.
+long long segmentIntervals(double h, double density) {
+  const double m = std::ceil(h * density - 1e-9);
+  if (!(m >= 1.0)) return 1;
+  return m > 1e9 ? 1000000000LL : static_cast<long long>(m);
+}
+
+}  // namespace
+
+int Toppra::gridpointCount(const PathSpline& path) const {
+  if (path.length() <= trajectory_tol::kZeroLength) return 1;
+  const int b = resolution(path);
+  if (settings_.grid == GridMode::kUniform || b < 3) return b;
+  const double density = fillDensity(path);
+  const auto knots = path.knots();
+  long long count = 1;
+  for (std::size_t k = 0; k + 1 < knots.size(); ++k) count += segmentIntervals(knots[k + 1] - knots[k], density);
+  return static_cast<int>(std::min<long long>(count, std::numeric_limits<int>::max()));
 }
 
 namespace {
@@ -98,8 +140,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   const double vs = settings_.velocity_scale;
   const double as = settings_.acceleration_scale;
   if (!(vs > 0.0 && vs <= 1.0) || !(as > 0.0 && as <= 1.0)) return invalid(InvalidInputReason::kBadSafetyFactor);
-  const int num = gridpointCount(path);
-  if (num < 3) return invalid(InvalidInputReason::kTooFewGridpoints);
+  if (resolution(path) < 3) return invalid(InvalidInputReason::kTooFewGridpoints);
 
   ToppraResult res;
   const double length = path.length();
@@ -116,6 +157,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     return res;
   }
 
+  const int num = gridpointCount(path);
   ws.resize(num, n);
   const auto N = static_cast<std::size_t>(num);
   res.num_gridpoints = num;
@@ -125,23 +167,37 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   res.sddot = {ws.u_.data(), N};
   res.time = {ws.t_.data(), N};
   res.controllable_hi = {ws.hi_.data(), N};
-  const double delta = length / static_cast<double>(num - 1);
   const double x_cap = trajectory_tol::kMaxSquaredPathSpeed;
-  const double u_cap = 2.0 * x_cap / delta;  // |u| beyond this would leave [0, x_cap] within one interval
-
-  // Grid: uniform, then the gridpoint nearest to each interior waypoint knot is moved onto it (endpoints stay),
-  // so that almost no interval contains a knot and the path is one cubic per interval (the guard below relies
-  // on that). Spacing stays within [delta / 2, 3 delta / 2]; the count stays num.
-  for (std::size_t i = 0; i < N; ++i) ws.s_[i] = i + 1 == N ? length : delta * static_cast<double>(i);
-  {
-    const auto knots = path.knots();
+  double min_ds = length;  // shortest interval (for the LP's box on u)
+  const auto knots = path.knots();
+  if (settings_.grid == GridMode::kKnots) {
+    // Every knot is a gridpoint, so the path is one cubic on each interval (q''' is constant inside it and the
+    // guard's quadratic is exact); segment k gets ceil(h_k / Delta) equal intervals.
+    const double density = fillDensity(path);
+    std::size_t g = 0;
+    for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
+      const double h = knots[k + 1] - knots[k];
+      const long long m = segmentIntervals(h, density);
+      const double step = h / static_cast<double>(m);
+      min_ds = std::min(min_ds, step);
+      ws.s_[g++] = knots[k];
+      for (long long j = 1; j < m; ++j) ws.s_[g++] = knots[k] + step * static_cast<double>(j);
+    }
+    ws.s_[g] = length;  // == knots.back(); g == N - 1
+  } else {
+    // Uniform, then the gridpoint nearest to each interior waypoint knot is moved onto it (endpoints stay), so
+    // that almost no interval contains a knot. Spacing stays within [delta / 2, 3 delta / 2]; the count stays num.
+    const double delta = length / static_cast<double>(num - 1);
+    min_ds = delta;  // (as before the knot grid existed)
+    for (std::size_t i = 0; i < N; ++i) ws.s_[i] = i + 1 == N ? length : delta * static_cast<double>(i);
     for (std::size_t k = 1; k + 1 < knots.size(); ++k) {
       const auto g = static_cast<std::size_t>(std::llround(knots[k] / delta));
       if (g == 0 || g + 1 >= N) continue;
-      // Only snap if the point is still on its uniform position (first knot wins a shared cell).
+      // Only if the point has not already been moved by an earlier knot (two knots in one cell).
       if (ws.s_[g] == delta * static_cast<double>(g)) ws.s_[g] = knots[k];
     }
   }
+  const double u_cap = 2.0 * x_cap / min_ds;  // |u| beyond this would leave [0, x_cap] within one interval
   const bool interp = settings_.discretization == Discretization::kInterpolation;
 
   double inv_a[kMaxDof];
@@ -169,23 +225,57 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
       }
     }
   }
-  // Velocity bound at each gridpoint: x_i <= min_j v_j^2 / q'_j(s_i)^2 (between gridpoints: see the guard).
-  for (std::size_t i = 0; i < N; ++i) {
-    const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
-    double xv = x_cap;
-    for (int j = 0; j < n; ++j) {
-      const double dq = al[j] / inv_a[j];
-      const double d2 = dq * dq;
-      if (d2 * xv > v2[j]) xv = v2[j] / d2;
+  // Velocity bound at each gridpoint: x_i <= min_j v_j^2 / q'_j(s_i)^2. With GridMode::kKnots also, for each
+  // adjacent interval where |q'_j| peaks strictly inside (q'/a = alpha + beta tau + gamma tau^2 / 2 inside one
+  // cubic, gamma = (beta_{i+1} - beta_i) / ds, vertex at tau = -beta / gamma), the bound from that peak, on both
+  // ends of the interval: x(s) is linear in s, so the peak is then covered. Elsewhere |q'_j| is monotone on the
+  // interval and the end bounds leave only the curvature of v^2 / q'^2 (O(ds^2), measured in docs/trajectory.md).
+  {
+    const bool peaks = settings_.grid == GridMode::kKnots;
+    double va2[kMaxDof];  // v_j^2 / a_j^2: converts (q'/a)^2 into a bound on x
+    for (int j = 0; j < n; ++j) va2[j] = v2[j] * inv_a[j] * inv_a[j];
+    double prev = x_cap;  // peak bound of interval i - 1
+    for (std::size_t i = 0; i < N; ++i) {
+      const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
+      double xv = x_cap;
+      for (int j = 0; j < n; ++j) {
+        const double d2 = al[j] * al[j];
+        if (d2 * xv > va2[j]) xv = va2[j] / d2;
+      }
+      double w = x_cap;  // peak bound of interval i
+      ws.xm_[i] = x_cap;
+      if (peaks && i + 1 < N) {
+        const double ds = ws.s_[i + 1] - ws.s_[i];
+        const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
+        const double* al1 = al + n;
+        const double* be1 = be + n;
+        for (int j = 0; j < n; ++j) {
+          const double gamma = (be1[j] - be[j]) / ds;
+          const double h = 0.5 * ds;
+          const double dm = al[j] + h * (be[j] + 0.5 * gamma * h);  // q'/a at the midpoint
+          if (dm * dm * ws.xm_[i] > va2[j]) ws.xm_[i] = va2[j] / (dm * dm);
+          if (gamma == 0.0) continue;
+          const double tau = -be[j] / gamma;
+          if (!(tau > 0.0 && tau < ds)) continue;
+          const double m = std::abs(al[j] + 0.5 * be[j] * tau);  // |alpha - beta^2 / (2 gamma)|
+          if (m <= std::max(std::abs(al[j]), std::abs(al1[j]))) continue;
+          const double m2 = m * m;
+          if (m2 * w > va2[j]) w = va2[j] / m2;
+        }
+      }
+      ws.xv_[i] = std::min({xv, prev, w});
+      prev = w;
     }
-    ws.xv_[i] = xv;
   }
 
   // ---- pass 2 (backward): controllable sets K_i = [0, hi_i]. ----
   // The origin (x = 0, u = 0) satisfies every stage row (no constant terms), so 0 is in every K_i and only the
   // upper end needs an LP: hi_i = max x over the stage rows with x + 2 Delta u in K_{i+1}.
   ws.hi_[N - 1] = 0.0;  // end at rest
-  const int rows = interp ? 2 * n + 1 : n + 1;
+  // With GridMode::kKnots one more row: the velocity at the interval's midpoint, x_i + ds u <= xm_i (x(s) is the
+  // chord of the bound v^2 / q'^2 between the ends, which can exceed it where that bound is convex).
+  const bool mid = settings_.grid == GridMode::kKnots;
+  const int rows = (interp ? 2 * n + 1 : n + 1) + (mid ? 1 : 0);
   double* rp = ws.rp_.data();
   double* rq = ws.rq_.data();
   double* rlo = ws.rlo_.data();
@@ -197,7 +287,8 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     const double two_delta = 2.0 * (ws.s_[i + 1] - ws.s_[i]);
     const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
     const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
-    // canonical order: 0 = K_{i+1} row, 1..n = acceleration at s_i, n+1..2n = acceleration at s_{i+1}
+    // canonical order: 0 = K_{i+1} row, 1..n = acceleration at s_i, n+1..2n = acceleration at s_{i+1}, last =
+    // midpoint velocity (kKnots)
     rp[0] = two_delta;
     rq[0] = 1.0;
     rlo[0] = 0.0;
@@ -217,6 +308,12 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
         rlo[1 + n + j] = -1.0;
         rhi[1 + n + j] = 1.0;
       }
+    }
+    if (mid) {
+      rp[rows - 1] = 0.5 * two_delta;
+      rq[rows - 1] = 1.0;
+      rlo[rows - 1] = -std::numeric_limits<double>::infinity();
+      rhi[rows - 1] = ws.xm_[i];
     }
     for (int r = 0; r < rows; ++r) rid[r] = r;
     // Move the previously active rows to the front (positions 0 and 1).
@@ -268,6 +365,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     const double k_lo = -x / two_delta;
     const double k_hi = (ws.hi_[i + 1] - x) / two_delta;
     double u = std::min(k_hi, u_cap);
+    if (mid) u = std::min(u, (ws.xm_[i] - x) / (0.5 * two_delta));  // midpoint velocity row
     const int stage_rows = interp ? 2 * n : n;
     auto rowP = [&](int r) { return r < n ? al[r] : al[r] + two_delta * be[r]; };  // al[r] = al1[r - n]
     auto rowQ = [&](int r) { return be[r]; };
@@ -300,8 +398,9 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   ws.x_[N - 1] = 0.0;  // end at rest
 
   // ---- guard between gridpoints ----
-  // On interval i the path is one cubic (knots are gridpoints), so with tau = s - s_i, x(tau) = x_i + 2 u tau and
-  // gamma = (q''_{i+1} - q''_i) / ds, the normalized acceleration q'(s) u + q''(s) x(s) is the quadratic
+  // With GridMode::kKnots interval i lies in one cubic (with kUniform almost always), so with tau = s - s_i,
+  // x(tau) = x_i + 2 u tau and gamma = (q''_{i+1} - q''_i) / ds, the normalized acceleration q'(s) u + q''(s) x(s)
+  // is the quadratic
   //   c0 + c1 tau + c2 tau^2,  c0 = alpha u + beta x_i,  c1 = 3 beta u + gamma x_i,  c2 = 5/2 gamma u,
   // whose maximum is at an end (within limits by construction) or at its vertex. Velocity^2 = q'(s)^2 x(s) is
   // checked at tau = ds/4, ds/2, 3ds/4. A uniform time scaling by k (sdot / k, u / k^2) then brings the worst

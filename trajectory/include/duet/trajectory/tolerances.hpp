@@ -19,5 +19,11 @@ inline constexpr double kForwardSlack = 1e-7;
 /// excess at 1 kHz samples is < 1e-9 on the default grid and stays below 1e-3 on coarse (200-point) grids, where
 /// the velocity check between gridpoints is sampled (tests/trajectory/test_trajectory.cpp measures both).
 inline constexpr double kDefaultLimitCheck = 1e-3;
+/// Relative excess of |qd| / v_max and |qdd| / a_max between gridpoints WITHOUT the guard's slow-down, on the
+/// automatic knot grid (GridMode::kKnots), on sharp-corner 14-joint paths (measured worst 2.5e-3;
+/// tests/trajectory/test_toppra_grid.cpp): velocity is bounded on every interval (ends, interior peaks, midpoint
+/// row) up to the curvature of v^2 / q'^2; acceleration, a quadratic per interval, can bulge between its ends.
+/// Paths whose consecutive segments differ 10^4 in length exceed it (several times a_max): only the guard holds.
+inline constexpr double kUnguardedBetweenGridpoints = 5e-3;
 
 }  // namespace duet::trajectory_tol

@@ -29,19 +29,39 @@ enum class Discretization {
 /// Short name of a Discretization.
 const char* to_string(Discretization d);
 
+/// How the gridpoints are laid out (docs/trajectory.md, "Gridpoints").
+enum class GridMode {
+  /// Every knot of the path spline is a gridpoint; each segment between knots is split uniformly into
+  /// ceil(h_k / Delta) intervals, Delta = L / (num_gridpoints - 1), so every interval is <= Delta and lies inside
+  /// one cubic piece (default). Count: see ToppraSettings::num_gridpoints.
+  kKnots,
+  /// Exactly num_gridpoints points uniform in s; the gridpoint nearest to each interior knot is moved onto it
+  /// (if two knots share a cell only the first one). Intervals can contain knots.
+  kUniform,
+};
+/// Short name of a GridMode.
+const char* to_string(GridMode g);
+
 /// Settings of a retiming. Plain aggregate; copy freely.
 struct ToppraSettings {
-  /// Gridpoints, uniform in s including both ends (>= 3), or 0 for automatic: clamp(kAutoPerSegment *
-  /// segments + 1, kAutoMinGridpoints, kAutoMaxGridpoints).
+  /// Grid resolution B (>= 3), or 0 for automatic: B = clamp(kAutoPerSegment * segments + 1, kAutoMinGridpoints,
+  /// kAutoMaxGridpoints). kUniform: exactly B gridpoints. kKnots: spacing <= L / (B - 1) with every knot on the
+  /// grid, so B <= count <= B + knots - 1 for an explicit B; in automatic mode the fill spacing is widened where
+  /// needed so that count <= max(kAutoMaxGridpoints, knots) (a path with more knots than that gets its knots only).
+  /// Toppra::gridpointCount gives the exact count (reserve the workspace with it to retime without allocating).
   int num_gridpoints = 0;
+  GridMode grid = GridMode::kKnots;
   Discretization discretization = Discretization::kInterpolation;
   /// Safety factors in (0, 1]: the retimer uses velocity_scale * v_max and acceleration_scale * a_max, leaving a
   /// margin for the small excess between gridpoints (docs/trajectory.md, "Tolerances").
   double velocity_scale = 1.0;
   double acceleration_scale = 1.0;
   /// Between gridpoints the spline's q' and q'' vary, so limits met at gridpoints can be exceeded in between.
-  /// When true, the retimer computes the worst ratio inside every interval (acceleration exactly, velocity at
-  /// three interior points) and slows the whole result uniformly by the factor that brings it back to 1.
+  /// The velocity bound at each gridpoint already uses the largest |q'| over both adjacent intervals (exact with
+  /// kKnots, so velocity holds between gridpoints by construction); the acceleration, a quadratic in s inside an
+  /// interval, can still peak between its ends. When true, the retimer computes the worst ratio inside every
+  /// interval (acceleration exactly with kKnots, velocity at three interior points) and slows the whole result
+  /// uniformly by the factor that brings it back to 1.
   bool guard_between_gridpoints = true;
 
   static constexpr int kAutoPerSegment = 8;
@@ -107,8 +127,8 @@ class ToppraWorkspace {
   void resize(int gridpoints, int dof);
   int capacity_ = 0;
   std::vector<double> alpha_, beta_;  // gridpoints x dof (row per gridpoint): q'/a and q''/a
-  std::vector<double> s_, xv_, hi_, x_, u_, sdot_, t_;
-  std::vector<double> rp_, rq_, rlo_, rhi_;  // LP rows of one stage
+  std::vector<double> s_, xv_, xm_, hi_, x_, u_, sdot_, t_;  // xm_: velocity bound at interval midpoints
+  std::vector<double> rp_, rq_, rlo_, rhi_;  // LP rows of one stage (2 dof + 2 at most)
   std::vector<int> rid_;
 };
 
@@ -122,7 +142,8 @@ class Toppra {
   /// count is within ws.capacity(); never throws, never loops unboundedly (one LP per stage).
   [[nodiscard]] ToppraResult retime(const PathSpline& path, ToppraWorkspace& ws) const;
 
-  /// Gridpoint count the settings give for path (num_gridpoints or the automatic rule).
+  /// Gridpoint count retime uses for path (positive length, valid settings): the grid rule of settings().grid
+  /// applied to num_gridpoints or the automatic B. O(knots); allocation-free. Precondition: path.valid().
   [[nodiscard]] int gridpointCount(const PathSpline& path) const;
 
   [[nodiscard]] const RetimingLimits& limits() const { return limits_; }
@@ -130,6 +151,8 @@ class Toppra {
 
  private:
   RetimingLimits limits_;
+  [[nodiscard]] int resolution(const PathSpline& path) const;  // B
+  [[nodiscard]] double fillDensity(const PathSpline& path) const;  // kKnots: intervals per unit of s (1 / Delta)
   ToppraSettings settings_;
 };
 
