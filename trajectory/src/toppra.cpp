@@ -249,14 +249,16 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
         const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
         const double* al1 = al + n;
         const double* be1 = be + n;
+        const double h = 0.5 * ds;
         for (int j = 0; j < n; ++j) {
-          const double gamma = (be1[j] - be[j]) / ds;
-          const double h = 0.5 * ds;
-          const double dm = al[j] + h * (be[j] + 0.5 * gamma * h);  // q'/a at the midpoint
-          if (dm * dm * ws.xm_[i] > va2[j]) ws.xm_[i] = va2[j] / (dm * dm);
-          if (gamma == 0.0) continue;
-          const double tau = -be[j] / gamma;
-          if (!(tau > 0.0 && tau < ds)) continue;
+          // gamma * ds = be1 - be: no division on the common path (divisions dominate this loop otherwise).
+          const double gds = be1[j] - be[j];
+          const double dm = al[j] + h * (be[j] + 0.25 * gds);  // q'/a at the midpoint
+          const double dm2 = dm * dm;
+          if (dm2 * ws.xm_[i] > va2[j]) ws.xm_[i] = va2[j] / dm2;
+          // Vertex tau = -be ds / gds strictly inside (0, ds): be, gds of opposite signs and |be| < |gds|.
+          if (!(be[j] * gds < 0.0 && std::abs(be[j]) < std::abs(gds))) continue;
+          const double tau = -be[j] * ds / gds;
           const double m = std::abs(al[j] + 0.5 * be[j] * tau);  // |alpha - beta^2 / (2 gamma)|
           if (m <= std::max(std::abs(al[j]), std::abs(al1[j]))) continue;
           const double m2 = m * m;
