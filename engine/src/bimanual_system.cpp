@@ -1,5 +1,6 @@
 #include "duet/engine/bimanual_system.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <random>
 #include <stdexcept>
@@ -138,11 +139,20 @@ double BimanualSystem::followerSigmaMin(const Eigen::Ref<const VectorX>& q_F, Sy
   return std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
 }
 
+bool BimanualSystem::followerWithinSingularMargin(const Eigen::Ref<const VectorX>& q_F, double margin,
+                                                  SystemWorkspace& ws) const {
+  followerModel().jacobian(q_F, ws.J, JacobianFrame::kBody);
+  Matrix6 A = ws.J * ws.J.transpose();
+  A.diagonal().array() -= margin * margin;
+  const Eigen::LLT<Matrix6> llt(A);
+  return llt.info() != Eigen::Success;
+}
+
 StateStatus BimanualSystem::check(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const {
   const auto qL = q.head(n_leader_);
   const auto qF = q.tail(n_follower_);
   if (!leaderModel().withinLimits(qL) || !followerModel().withinLimits(qF)) return StateStatus::kJointLimits;
-  if (settings_.singularity_margin > 0.0 && followerSigmaMin(qF, ws) < settings_.singularity_margin)
+  if (settings_.singularity_margin > 0.0 && followerWithinSingularMargin(qF, settings_.singularity_margin, ws))
     return StateStatus::kSingular;
   toLeftRight(q, ws.q_left, ws.q_right);
   if (!world_->isValid(ws.q_left, ws.q_right, ws.collision)) return StateStatus::kCollision;

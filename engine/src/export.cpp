@@ -69,7 +69,7 @@ nlohmann::json statsJson(const PlannerStats& s) {
 }
 
 nlohmann::json timesJson(const PipelineTimes& t) {
-  return {{"plan", t.plan},     {"simplify", t.simplify}, {"correct", t.correct}, {"retime", t.retime},
+  return {{"plan", t.plan},     {"simplify", t.simplify}, {"correct", t.correct}, {"refine", t.refine}, {"retime", t.retime},
           {"sample", t.sample}, {"verify", t.verify},     {"total", t.total}};
 }
 
@@ -136,7 +136,10 @@ nlohmann::json trajectoryJson(const Problem& problem, const PipelineResult& r, c
   j["discontinuities_fixed"] = r.discontinuities_fixed;
   j["shortcuts"] = r.shortcuts;
   j["replans"] = r.replans;
+  j["failed_attempts"] = r.failed_attempts;
   j["densify_retries"] = r.densify_retries;
+  j["blocked_steps"] = r.blocked_steps;
+  j["repairs"] = r.repairs;
   j["planner_stats"] = statsJson(r.plan.stats);
   j["times_s"] = timesJson(r.times);
   j["joint_names"] = leftRightJointNames(sys);

@@ -1,8 +1,10 @@
 #include "duet/engine/pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace duet {
 
@@ -61,8 +63,11 @@ PipelineResult Pipeline::run(const Endpoint& start, const Endpoint& goal) {
     const double left = settings_.planner.time_limit - since(t0);
     if (left <= 0.0) break;
     const PipelineTimes before = r.times;
+    std::vector<std::string> failed = std::move(r.failed_attempts);
+    failed.push_back(std::string(to_string(r.status)) + (r.message.empty() ? "" : ": " + r.message));
     r = runOnce(start, goal, settings_.planner.seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(k), left);
     r.replans = k;
+    r.failed_attempts = std::move(failed);
     r.times.plan += before.total;  // the failed attempts count as planning time
   }
   r.times.total = since(t0);
@@ -108,10 +113,20 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
   t = Clock::now();
   const bool ok = correct(path, r);
   r.times.correct = since(t);
+  if (!ok) {
+    r.length = pathLength(sys, path);
+    r.path = path;
+    r.status = PipelineStatus::kDiscontinuity;
+    r.times.total = since(t0);
+    return r;
+  }
+  t = Clock::now();
+  const bool free = refine(path, r);
+  r.times.refine = since(t);
   r.length = pathLength(sys, path);
   r.path = path;
-  if (!ok) {
-    r.status = PipelineStatus::kDiscontinuity;
+  if (!free) {
+    r.status = PipelineStatus::kCollision;
     r.times.total = since(t0);
     return r;
   }
@@ -149,6 +164,81 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
   return r;
 }
 
+bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
+  const int subdivisions = settings_.segment_check_subdivisions;
+  if (subdivisions <= 1 || path.size() < 2) return true;
+  const BimanualSystem& sys = *problem_.system;
+  const InterpolationSettings fine = fineSettings();
+  InterpolationCounters counters;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const EdgeOutcome e = interpolateDual(sys, dual(), path[k - 1], path[k], 1.0, fine, ws_, counters,
+                                          [](const VectorX&) {});
+    if (e.reached) continue;
+    ++r.blocked_steps;
+    // Plan locally between states on either side of the blocked step, at the fine step, so every step of
+    // the replacement is itself checked at the fine resolution; widen the window when that fails.
+    bool repaired = false;
+    std::string last_failure;
+    // First bridge the step: a fine walk from a state before it to a state after it (nearest pairs first).
+    std::vector<VectorX> bridge;
+    for (std::size_t span = 1; span <= 6 && !repaired; ++span) {
+      for (std::size_t back = 0; back <= span && !repaired; ++back) {
+        const std::size_t ahead = span - back;
+        if (k - 1 < back || k + ahead >= path.size()) continue;
+        const std::size_t a = k - 1 - back, b = k + ahead;
+        bridge.clear();
+        if (!interpolateDual(sys, dual(), path[a], path[b], 1.0, fine, ws_, counters,
+                             [&](const VectorX& q) { bridge.push_back(q); })
+                 .reached)
+          continue;
+        bridge.back() = path[b];
+        path.erase(path.begin() + static_cast<std::ptrdiff_t>(a + 1), path.begin() + static_cast<std::ptrdiff_t>(b + 1));
+        path.insert(path.begin() + static_cast<std::ptrdiff_t>(a + 1), bridge.begin(), bridge.end());
+        k = a + bridge.size();  // the bridge's steps are fine already; continue after it
+        repaired = true;
+      }
+    }
+    if (repaired) {
+      ++r.repairs;
+      continue;
+    }
+    for (const std::size_t w : {std::size_t{4}, std::size_t{16}, std::size_t{64}}) {
+      const std::size_t a = k - 1 >= w ? k - 1 - w : 0;
+      const std::size_t b = std::min(path.size() - 1, k + w);
+      PlannerSettings ps = settings_.planner;
+      ps.interpolation = fine;
+      ps.seed = settings_.planner.seed ^ (0xa24baed4963ee407ULL * (k + 1)) ^ w;
+      ps.time_limit = settings_.repair_time_limit;
+      ps.reserve_nodes = 2000;
+      ps.range = std::min(ps.range, 0.3);  // stay near the blocked step
+      RrtConnectPlanner local_planner(problem_.system, ps);
+      PlanResult lp = local_planner.plan(std::vector<VectorX>{path[a]}, std::vector<VectorX>{path[b]});
+      if (lp.status != PlanStatus::kSolved || lp.path.size() < 2) {
+        last_failure = std::string(to_string(lp.status)) + (lp.message.empty() ? "" : " (" + lp.message + ")");
+        continue;
+      }
+      lp.path.front() = path[a];
+      lp.path.back() = path[b];
+      // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
+      (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit);
+      path.erase(path.begin() + static_cast<std::ptrdiff_t>(a), path.begin() + static_cast<std::ptrdiff_t>(b + 1));
+      path.insert(path.begin() + static_cast<std::ptrdiff_t>(a), lp.path.begin(), lp.path.end());
+      k = a + lp.path.size() - 1;  // the replacement's steps are fine already; continue after it
+      ++r.repairs;
+      repaired = true;
+      break;
+    }
+    if (!repaired) {
+      r.message = "path step " + std::to_string(k - 1) + " -> " + std::to_string(k) +
+                  " is blocked between its states (" + to_string(e.stop) + " at the fine segment check) and local " +
+                  "replanning did not find a way around (last attempt: " + last_failure + ")";
+      return false;
+    }
+  }
+  unwrapPath(sys, path);
+  return true;
+}
+
 void Pipeline::retimeSlowerIfOverLimits(const std::vector<VectorX>& path, PipelineResult& r) {
   // TOPP-RA meets the limits at its gridpoints and its guard bounds the excess between them, but where a
   // grid interval spans a knot of the path spline the excess can exceed the sampled check's tolerance.
@@ -172,14 +262,39 @@ void Pipeline::retimeSlowerIfOverLimits(const std::vector<VectorX>& path, Pipeli
 const BimanualSystem* Pipeline::dual() const { return settings_.planner.dual_chart ? swapped_.get() : nullptr; }
 
 int Pipeline::simplify(std::vector<VectorX>& path) {
-  const BimanualSystem& sys = *problem_.system;
   InterpolationSettings is = settings_.planner.interpolation;
   is.mode = settings_.planner.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
+  const InterpolationSettings fine = fineSettings();
+  return shortcut(path, is, settings_.segment_check_subdivisions > 1 ? &fine : nullptr, settings_.shortcut_attempts,
+                  settings_.shortcut_time_limit);
+}
+
+InterpolationSettings Pipeline::fineSettings() const {
+  InterpolationSettings fine = settings_.planner.interpolation;
+  fine.mode = PredictorMode::kJoint;
+  fine.joint_step /= static_cast<double>(std::max(1, settings_.segment_check_subdivisions));
+  return fine;
+}
+
+bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine) {
+  InterpolationCounters counters;
+  const VectorX* prev = &first;
+  for (const VectorX& q : states) {
+    if (!interpolateDual(*problem_.system, dual(), *prev, q, 1.0, fine, ws_, counters, [](const VectorX&) {}).reached)
+      return false;
+    prev = &q;
+  }
+  return true;
+}
+
+int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
+                       int attempts, double time_limit) {
+  const BimanualSystem& sys = *problem_.system;
   InterpolationCounters counters;
   const auto t0 = Clock::now();
   int accepted = 0;
   std::vector<VectorX> segment;
-  for (int attempt = 0; attempt < settings_.shortcut_attempts && since(t0) < settings_.shortcut_time_limit; ++attempt) {
+  for (int attempt = 0; attempt < attempts && since(t0) < time_limit; ++attempt) {
     if (path.size() < 3) break;
     const std::size_t n = path.size();
     std::size_t i = static_cast<std::size_t>(rng_() % n);
@@ -193,6 +308,9 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
     const double new_len = stateDistance(sys, path[i], segment.front()) + pathLength(sys, segment);
     if (new_len >= pathLength(sys, path, i, j) - 1e-9) continue;
     segment.back() = path[j];  // keep the waypoint exactly (equal within the reach tolerance)
+    // A shortcut pulls the path taut against the obstacles, where the motion between two valid states can
+    // graze one: its steps must also pass the fine segment check.
+    if (fine != nullptr && !stepsFree(path[i], segment, *fine)) continue;
     path.erase(path.begin() + static_cast<std::ptrdiff_t>(i + 1), path.begin() + static_cast<std::ptrdiff_t>(j + 1));
     path.insert(path.begin() + static_cast<std::ptrdiff_t>(i + 1), segment.begin(), segment.end());
     ++accepted;

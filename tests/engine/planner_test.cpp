@@ -377,3 +377,54 @@ TEST_CASE("discontinuity correction removes injected jumps and reports one it ca
     CHECK(findDiscontinuities(sys, bad, s.interpolation).empty());
   }
 }
+
+TEST_CASE("the segment check finds the steps of a coarse path that graze obstacles and repairs them locally") {
+  // Planned with a 0.2 rad step, iiwa shelves paths have steps whose motion between two valid states
+  // collides; refine() walks every step at 0.2 / 10 = 0.02 rad and replaces the blocked ones by local plans.
+  const Problem p = iiwaProblem();
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  int blocked = 0, repaired = 0;
+  for (int n = 0; n < 6; ++n) {
+    PipelineSettings s;
+    s.planner.seed = static_cast<std::uint64_t>(n + 7);
+    s.planner.time_limit = 5.0 * test::kTimeScale;
+    s.planner.interpolation.joint_step = 0.2;
+    s.segment_check_subdivisions = 10;
+    s.repair_time_limit = 0.5 * test::kTimeScale;
+    RrtConnectPlanner planner(p.system, s.planner);
+    const int query = n % 3;
+    const PlanResult plan = planner.plan(keyConfiguration(p, query == 0 ? "top" : query == 1 ? "middle" : "bottom"),
+                                         keyConfiguration(p, query == 0 ? "middle" : query == 1 ? "bottom" : "top"));
+    REQUIRE(plan.status == PlanStatus::kSolved);
+    std::vector<VectorX> path = plan.path;
+    Pipeline pipe(p, s);
+    PipelineResult r;
+    const bool ok = pipe.refine(path, r);
+    INFO("run " << n << ": " << r.message);
+    REQUIRE(ok);
+    blocked += r.blocked_steps;
+    repaired += r.repairs;
+    REQUIRE(r.repairs == r.blocked_steps);
+    // endpoints kept exactly; every state valid on a chart, on the constraint; every step passes the fine walk
+    REQUIRE(path.front() == plan.path.front());
+    REQUIRE(path.back() == plan.path.back());
+    InterpolationSettings fine = s.planner.interpolation;
+    fine.joint_step /= 10.0;
+    SystemWorkspace ws(sys.world());
+    InterpolationCounters counters;
+    VectorX sw;
+    for (std::size_t k = 0; k < path.size(); ++k) {
+      const ConstraintResidual res = sys.residual(path[k]);
+      REQUIRE(res.position_error <= 1e-10);
+      REQUIRE(res.rotation_error <= 1e-10);
+      swapRoles(sys, path[k], sw);
+      REQUIRE((sys.check(path[k], ws) == StateStatus::kValid || swapped->check(sw, ws) == StateStatus::kValid));
+      if (k == 0) continue;
+      REQUIRE(interpolateDual(sys, swapped.get(), path[k - 1], path[k], 1.0, fine, ws, counters, [](const VectorX&) {})
+                  .reached);
+    }
+  }
+  CHECK(blocked >= 3);  // the coarse paths do graze: the check and the repairs are exercised
+  CHECK(repaired == blocked);
+}

@@ -150,9 +150,11 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
       ++row.runs;
       std::cerr << row.name << " seed " << s << ": " << to_string(r.status) << " plan " << fmt(r.times.plan * 1e3, 1)
                 << " ms, pipeline " << fmt(r.times.total * 1e3, 1) << " ms, length " << fmt(r.length) << ", duration "
-                << fmt(r.duration) << " s\n";
+                << fmt(r.duration) << " s" << (r.replans > 0 ? ", replans " + std::to_string(r.replans) : std::string()) << "\n";
       runs.push_back({{"query", row.name}, {"seed", s}, {"status", to_string(r.status)}, {"message", r.message},
                       {"t_plan_s", r.times.plan}, {"t_pipe_s", r.times.total}, {"length", r.length},
+                      {"replans", r.replans}, {"failed_attempts", r.failed_attempts},
+                      {"planner_time_s", r.plan.stats.time_total}, {"planner_iterations", r.plan.stats.iterations},
                       {"raw_length", r.raw_length}, {"duration_s", r.duration},
                       {"max_residual_position_m", r.max_residual_position},
                       {"max_residual_rotation_rad", r.max_residual_rotation}});

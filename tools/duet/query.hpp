@@ -252,11 +252,14 @@ inline std::string summarize(const PipelineResult& r) {
   os << "\nplanner:       " << to_string(r.plan.status) << ", " << r.plan.stats.iterations << " iterations, "
      << r.plan.stats.start_tree + r.plan.stats.goal_tree << " nodes\n";
   os << "times [ms]:    plan " << t.plan * 1e3 << ", simplify " << t.simplify * 1e3 << ", correct " << t.correct * 1e3
-     << ", retime " << t.retime * 1e3 << ", sample " << t.sample * 1e3 << ", verify " << t.verify * 1e3 << ", total "
+     << ", refine " << t.refine * 1e3 << ", retime " << t.retime * 1e3 << ", sample " << t.sample * 1e3 << ", verify " << t.verify * 1e3 << ", total "
      << t.total * 1e3 << "\n";
   os.precision(3);
   os << "path length:   " << r.raw_length << " rad raw -> " << r.length << " rad processed (" << r.shortcuts
      << " shortcuts)\n";
+  if (r.replans > 0 || r.blocked_steps > 0)
+    os << "repairs:       " << r.blocked_steps << " blocked steps, " << r.repairs << " repaired locally, " << r.replans
+       << " replans\n";
   os << "duration:      " << r.duration << " s (" << r.trajectory.size() << " samples)\n";
   os.unsetf(std::ios::fixed);
   os.precision(3);

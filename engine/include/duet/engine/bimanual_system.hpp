@@ -129,6 +129,10 @@ class BimanualSystem {
   [[nodiscard]] StateStatus checkExternal(const Eigen::Ref<const VectorX>& q, SystemWorkspace& ws) const;
   /// Smallest singular value of the follower's spatial Jacobian at q_F.
   [[nodiscard]] double followerSigmaMin(const Eigen::Ref<const VectorX>& q_F, SystemWorkspace& ws) const;
+  /// followerSigmaMin(q_F) < margin, decided without an eigen-decomposition: J J^T - margin^2 I fails a
+  /// Cholesky factorization exactly when its smallest eigenvalue is not positive (about 5x cheaper).
+  [[nodiscard]] bool followerWithinSingularMargin(const Eigen::Ref<const VectorX>& q_F, double margin,
+                                                  SystemWorkspace& ws) const;
   /// True if the leader tool position of q_L lies in the reachability box (always true when disabled).
   [[nodiscard]] bool inReachabilityBox(const Eigen::Ref<const VectorX>& q_L) const;
   [[nodiscard]] const Eigen::AlignedBox3d& reachabilityBox() const { return reach_box_; }

@@ -39,6 +39,14 @@ struct PipelineSettings {
   int densify_retries = 3;
   /// Replans (with derived seeds, within the planner's time limit) after a trajectory failed the final check.
   int replans = 2;
+  /// Segment check before retiming: every step of the processed path is walked again with the planner's
+  /// joint step divided by this (1 = off). The planner validates states, not the motion between them; a
+  /// step that grazes an obstacle between its two valid states is found here, before any retiming.
+  int segment_check_subdivisions = 4;
+  /// A blocked step is repaired by a fine walk between nearby states on either side of it (up to 6 steps
+  /// apart), else by planning locally at the fine step between path states on either side of it (windows of
+  /// 4, 16 and 64 states), each local plan within this wall time (s).
+  double repair_time_limit = 0.1;
 };
 
 enum class PipelineStatus {
@@ -60,7 +68,7 @@ struct SampledTrajectory {
 };
 
 struct PipelineTimes {
-  double plan = 0, simplify = 0, correct = 0, retime = 0, sample = 0, verify = 0, total = 0;  ///< s
+  double plan = 0, simplify = 0, correct = 0, refine = 0, retime = 0, sample = 0, verify = 0, total = 0;  ///< s
 };
 
 struct PipelineResult {
@@ -76,7 +84,11 @@ struct PipelineResult {
   int discontinuities_found = 0, discontinuities_fixed = 0;
   int shortcuts = 0;
   int replans = 0;                  ///< replans after failed final checks
+  /// Why each replanned attempt failed, in order ("<status>: <message>"); size() == replans.
+  std::vector<std::string> failed_attempts;
   int densify_retries = 0;          ///< re-interpolations done after a collision of the sampled trajectory
+  int blocked_steps = 0;            ///< path steps whose fine segment check failed (see segment_check_subdivisions)
+  int repairs = 0;                  ///< of those, steps replaced by a local plan
   int slowdowns = 0;                ///< retimings with scaled limits after a sampled limit excess
   /// The last check failed where the spline left the path's states: a sample in collision or beyond a
   /// position limit (cured by re-interpolating the path denser, densify_retries).
@@ -105,11 +117,21 @@ class Pipeline {
   int simplify(std::vector<VectorX>& path);
   /// Detects and corrects discontinuities (in place); false with a message when one cannot be fixed.
   bool correct(std::vector<VectorX>& path, PipelineResult& r);
+  /// The segment check and local repair (PipelineSettings::segment_check_subdivisions); false with a
+  /// message (status kCollision) when a blocked step could not be repaired.
+  bool refine(std::vector<VectorX>& path, PipelineResult& r);
   /// Retimes, samples and verifies `path` into r.
   void retimeAndVerify(const std::vector<VectorX>& path, PipelineResult& r);
 
  private:
   [[nodiscard]] const BimanualSystem* dual() const;  // the second chart when the planner walks both
+  // The planner's interpolation in joint mode with its step divided by segment_check_subdivisions.
+  [[nodiscard]] InterpolationSettings fineSettings() const;
+  // True when every step first -> states[0] -> states[1] ... passes the fine segment check.
+  bool stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine);
+  // Random shortcuts made with `is` (each also fine-checked when `fine` is given); returns the accepted count.
+  int shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
+               int attempts, double time_limit);
   void retimeSlowerIfOverLimits(const std::vector<VectorX>& path, PipelineResult& r);
 
   Problem problem_;
