@@ -253,11 +253,12 @@ float arcLength(float a, float b) {
   return t < 0.0F ? t + kTwoPiF : t;
 }
 
-// Grows the arc [lo, hi] (see Node) to contain x, at its nearer end.
-void extendArc(float& lo, float& hi, float x) {
+// Grows the arc [lo, hi] (see Node) to contain x, at its nearer end; false if it already did.
+bool extendArc(float& lo, float& hi, float x) {
+  if (lo <= hi ? (x >= lo && x <= hi) : (x >= lo || x <= hi)) return false;  // inside (the common case)
   const float w = arcLength(lo, hi);
   const float t = arcLength(lo, x);
-  if (t <= w) return;
+  if (t <= w) return false;
   const bool at_end = t - w <= kTwoPiF - t;
   const float intended = at_end ? t : w + (kTwoPiF - t);
   if (at_end) {
@@ -270,6 +271,7 @@ void extendArc(float& lo, float& hi, float x) {
     lo = -kPiF;
     hi = kPiF;
   }
+  return true;
 }
 
 // The smaller of the two arcs starting at a_lo or b_lo that contain both arcs, into (a_lo, a_hi).
@@ -325,16 +327,31 @@ double KdTree::splitKey(int dim, double origin, double x) const {
   return t;
 }
 
-void KdTree::extendBounds(Bounds& b, const float* x) const {
+bool KdTree::extendBounds(Bounds& b, const float* x) const {
+  // Fast path, branch-free over all kMaxDof entries (padding is 0 everywhere): is x inside already? An interval
+  // or a non-crossing arc (lo <= hi) contains x iff lo <= x <= hi; a crossing arc iff x >= lo or x <= hi.
+  unsigned outside = 0;
+  for (std::size_t u = 0; u < static_cast<std::size_t>(kMaxDof); ++u) {
+    const unsigned above = static_cast<unsigned>(x[u] >= b.lo[u]);
+    const unsigned below = static_cast<unsigned>(x[u] <= b.hi[u]);
+    const unsigned crossing = static_cast<unsigned>(b.lo[u] > b.hi[u]);
+    outside |= ((above & below) | (crossing & (above | below))) ^ 1U;
+  }
+  if (outside == 0) return false;
+  bool changed = false;
   for (int j = 0; j < dim_; ++j) {
     const auto u = static_cast<std::size_t>(j);
     if (metric_.wraps(j)) {
-      extendArc(b.lo[u], b.hi[u], x[u]);
-    } else {
-      b.lo[u] = std::min(b.lo[u], x[u]);
-      b.hi[u] = std::max(b.hi[u], x[u]);
+      changed = extendArc(b.lo[u], b.hi[u], x[u]) || changed;
+    } else if (x[u] < b.lo[u]) {
+      b.lo[u] = x[u];
+      changed = true;
+    } else if (x[u] > b.hi[u]) {
+      b.hi[u] = x[u];
+      changed = true;
     }
   }
+  return changed;
 }
 
 void KdTree::deriveBox(std::uint32_t node) {
@@ -372,6 +389,7 @@ void KdTree::reserve(std::size_t capacity) {
   // has at most max(1, 2n / kLeafCapacity) leaves and one fewer internal nodes.
   const std::size_t leaves = std::max<std::size_t>(1, 2 * capacity / kLeafCapacity + 1);
   points_.reserve(capacity * static_cast<std::size_t>(dim_));
+  normalised_.reserve(capacity * static_cast<std::size_t>(dim_));
   nodes_.reserve(2 * leaves);
   bounds_.reserve(2 * leaves);
   free_nodes_.reserve(2 * leaves);
@@ -382,6 +400,7 @@ void KdTree::reserve(std::size_t capacity) {
 
 void KdTree::clear() {
   points_.clear();
+  normalised_.clear();
   nodes_.clear();
   bounds_.clear();
   free_nodes_.clear();
@@ -463,7 +482,7 @@ void KdTree::setLeafBox(std::uint32_t node) {
       b.lo = x;
       b.hi = x;
     } else {
-      extendBounds(b, x.data());
+      (void)extendBounds(b, x.data());
     }
   }
   deriveBox(node);
@@ -477,6 +496,7 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
   ++size_;
   std::array<double, kMaxDof> xn;
   normalise(q.data(), xn.data());
+  normalised_.insert(normalised_.end(), xn.data(), xn.data() + dim_);
   std::array<float, kMaxDof> xf;
   for (int j = 0; j < kMaxDof; ++j) {
     const auto u = static_cast<std::size_t>(j);
@@ -497,8 +517,7 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
   int depth = 0;
   std::uint32_t id = root_;
   for (;;) {
-    extendBounds(bounds_[id], xf.data());
-    deriveBox(id);
+    if (extendBounds(bounds_[id], xf.data()) || nodes_[id].count == 0) deriveBox(id);
     Node& n = nodes_[id];
     ++n.count;
     if (n.left == kNone) break;
@@ -548,9 +567,9 @@ void KdTree::splitLeaf(std::uint32_t node, std::uint32_t index) {
   const double origin = splitOrigin(bounds_[node], dim);
   std::array<double, kTotal> key;
   for (int s = 0; s < kTotal; ++s) {
-    const double x = points_[static_cast<std::size_t>(idx[static_cast<std::size_t>(s)]) * static_cast<std::size_t>(dim_) +
-                             static_cast<std::size_t>(dim)];
-    key[static_cast<std::size_t>(s)] = splitKey(dim, origin, metric_.wraps(dim) ? wrapAngle(x) : x);
+    const double x = normalised_[static_cast<std::size_t>(idx[static_cast<std::size_t>(s)]) * static_cast<std::size_t>(dim_) +
+                                 static_cast<std::size_t>(dim)];
+    key[static_cast<std::size_t>(s)] = splitKey(dim, origin, x);
   }
   // Rank split: sort slots by that coordinate (insertion sort, 17 elements), lower half left.
   std::array<int, kTotal> order;
@@ -570,13 +589,11 @@ void KdTree::splitLeaf(std::uint32_t node, std::uint32_t index) {
   const std::uint32_t right = allocNode();
   const std::uint32_t left_block = nodes_[node].block;  // reused: its indices are gathered above
   const std::uint32_t right_block = allocBlock();
-  std::array<double, kMaxDof> pn;
   auto fill = [&](std::uint32_t child, std::uint32_t block, int from, int to) {
     LeafBlock& b = blocks_[block];
     for (int s = from; s < to; ++s) {
       const std::uint32_t i = idx[static_cast<std::size_t>(order[static_cast<std::size_t>(s)])];
-      normalise(points_.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(dim_), pn.data());
-      writeSlot(b, s - from, pn.data(), i);
+      writeSlot(b, s - from, normalisedPoint(i), i);
     }
     Node& n = nodes_[child];
     n.block = block;
@@ -643,14 +660,10 @@ void KdTree::rebuild(std::uint32_t node) {
 
 void KdTree::build(std::uint32_t node, std::size_t begin, std::size_t end) {
   const std::size_t m = end - begin;
-  std::array<double, kMaxDof> xn;
   if (m <= static_cast<std::size_t>(kLeafCapacity)) {
     const std::uint32_t block = allocBlock();
     LeafBlock& b = blocks_[block];
-    for (std::size_t i = begin; i < end; ++i) {
-      normalise(points_.data() + static_cast<std::size_t>(scratch_[i]) * static_cast<std::size_t>(dim_), xn.data());
-      writeSlot(b, static_cast<int>(i - begin), xn.data(), scratch_[i]);
-    }
+    for (std::size_t i = begin; i < end; ++i) writeSlot(b, static_cast<int>(i - begin), normalisedPoint(scratch_[i]), scratch_[i]);
     Node& n = nodes_[node];
     n.left = n.right = kNone;
     n.block = block;
@@ -658,26 +671,26 @@ void KdTree::build(std::uint32_t node, std::size_t begin, std::size_t end) {
     setLeafBox(node);
     return;
   }
-  // A box of the range, to choose the split (the node's own box is then the union of its children's).
+  // A box of (a sample of at most kSplitSample points of) the range, to choose the split; routing only, so a
+  // sample is enough. The node's own box is then the exact union of its children's.
+  constexpr std::size_t kSplitSample = 64;
+  const std::size_t stride = std::max<std::size_t>(1, m / kSplitSample);
   Bounds range{};
   std::array<float, kMaxDof> xf{};
-  for (std::size_t i = begin; i < end; ++i) {
-    normalise(points_.data() + static_cast<std::size_t>(scratch_[i]) * static_cast<std::size_t>(dim_), xn.data());
-    for (int j = 0; j < dim_; ++j) xf[static_cast<std::size_t>(j)] = static_cast<float>(xn[static_cast<std::size_t>(j)]);
+  for (std::size_t i = begin; i < end; i += stride) {
+    const double* xn = normalisedPoint(scratch_[i]);
+    for (int j = 0; j < dim_; ++j) xf[static_cast<std::size_t>(j)] = static_cast<float>(xn[j]);
     if (i == begin) {
       range.lo = xf;
       range.hi = xf;
     } else {
-      extendBounds(range, xf.data());
+      (void)extendBounds(range, xf.data());
     }
   }
   const int dim = widestDimension(range);
   const double origin = splitOrigin(range, dim);
   const std::size_t mid = begin + m / 2;
-  auto coord = [&](std::uint32_t i) {
-    const double x = points_[static_cast<std::size_t>(i) * static_cast<std::size_t>(dim_) + static_cast<std::size_t>(dim)];
-    return splitKey(dim, origin, metric_.wraps(dim) ? wrapAngle(x) : x);
-  };
+  auto coord = [&](std::uint32_t i) { return splitKey(dim, origin, normalisedPoint(i)[dim]); };
   const auto first = scratch_.begin() + static_cast<std::ptrdiff_t>(begin);
   std::nth_element(first, scratch_.begin() + static_cast<std::ptrdiff_t>(mid),
                    scratch_.begin() + static_cast<std::ptrdiff_t>(end),
@@ -770,12 +783,12 @@ bool KdTree::leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr,
 
 double KdTree::exactSquaredDistance(std::uint32_t index, const double* qn) const {
   // Same operations in the same order as blockDistances (LinearScan), so the result is bit-identical.
-  const double* x = points_.data() + static_cast<std::size_t>(index) * static_cast<std::size_t>(dim_);
+  const double* x = normalisedPoint(index);
   double sum = 0.0;
   for (int j = 0; j < dim_; ++j) {
     const auto u = static_cast<std::size_t>(j);
     if (metric_.wraps(j)) {
-      const double d = std::abs(wrapAngle(x[j]) - qn[j]);
+      const double d = std::abs(x[j] - qn[j]);
       const double m = std::min(d, kTwoPi - d);
       sum += w2_[u] * (m * m);
     } else {

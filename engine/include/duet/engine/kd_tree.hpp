@@ -195,7 +195,7 @@ class KdTree {
   void collect(std::uint32_t node, bool keep_root, std::uint32_t root);
   void build(std::uint32_t node, std::size_t begin, std::size_t end);
   void setLeafBox(std::uint32_t node);
-  void extendBounds(Bounds& b, const float* x) const;
+  bool extendBounds(Bounds& b, const float* x) const;  // true if the box grew
   void deriveBox(std::uint32_t node);
   [[nodiscard]] double splitKey(int dim, double origin, double x) const;
   [[nodiscard]] int widestDimension(const Bounds& b) const;
@@ -205,6 +205,9 @@ class KdTree {
   // lb; false (lb unset) if none can be <= thr.
   bool leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr, float* lb) const;
   [[nodiscard]] double exactSquaredDistance(std::uint32_t index, const double* qn) const;
+  [[nodiscard]] const double* normalisedPoint(std::uint32_t index) const {
+    return normalised_.data() + static_cast<std::size_t>(index) * static_cast<std::size_t>(dim_);
+  }
   template <class ResultSet>
   void search(const double* qn, ResultSet& results) const;
 
@@ -217,7 +220,8 @@ class KdTree {
   double scale_ = 1.0;    // power of two bringing the largest w_j² into [1, 2) for the float pass
   bool weights_ok_ = true;  // every w_j² finite: the float pass can be scaled
   bool float_ok_ = true;    // weights_ok_ and every inserted coordinate within the float pass's range
-  std::vector<double> points_;  // AoS originals, stride dim_, insertion order
+  std::vector<double> points_;      // AoS originals, stride dim_, insertion order
+  std::vector<double> normalised_;  // the same, wrapped coordinates normalised to (-π, π] (exact re-checks)
   std::vector<Node> nodes_;
   std::vector<Bounds> bounds_;  // parallel to nodes_ (insert and rebuild only)
   std::vector<std::uint32_t> free_nodes_;
