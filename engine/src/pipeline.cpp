@@ -6,6 +6,8 @@
 #include <limits>
 #include <string>
 
+#include "duet/engine/path_tightening.hpp"
+
 namespace duet {
 
 const char* to_string(PipelineStatus s) {
@@ -265,6 +267,14 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
   InterpolationSettings is = settings_.planner.interpolation;
   is.mode = settings_.planner.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
   const InterpolationSettings fine = fineSettings();
+  if (settings_.tighten) {
+    TighteningSettings ts;
+    ts.interpolation = is;
+    ts.time_limit = settings_.shortcut_time_limit;
+    ts.dense_shortcuts = settings_.shortcut_attempts;
+    const TighteningStats st = tightenPath(*problem_.system, dual(), path, ts, ws_, rng_);
+    return st.shortcuts + st.relaxations + st.removals;
+  }
   return shortcut(path, is, settings_.segment_check_subdivisions > 1 ? &fine : nullptr, settings_.shortcut_attempts,
                   settings_.shortcut_time_limit);
 }

@@ -428,3 +428,26 @@ TEST_CASE("the segment check finds the steps of a coarse path that graze obstacl
   CHECK(blocked >= 3);  // the coarse paths do graze: the check and the repairs are exercised
   CHECK(repaired == blocked);
 }
+
+TEST_CASE("the pipeline with path tightening gives verified iiwa trajectories, never longer than the raw paths") {
+  const Problem p = iiwaProblem();
+  const BimanualSystem& sys = *p.system;
+  const char* names[][2] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
+  for (int n = 0; n < 3; ++n) {
+    PipelineSettings s;
+    s.planner.seed = static_cast<std::uint64_t>(n + 1);
+    s.planner.time_limit = 5.0 * test::kTimeScale;
+    s.tighten = true;
+    Pipeline pipe(p, s);
+    const PipelineResult r = pipe.run(keyConfiguration(p, names[n][0]), keyConfiguration(p, names[n][1]));
+    INFO(names[n][0] << " -> " << names[n][1] << ": " << to_string(r.status) << " " << r.message);
+    REQUIRE(r.status == PipelineStatus::kVerified);
+    REQUIRE(r.length <= r.raw_length + 1e-9);
+    REQUIRE(r.path.front() == r.plan.path.front());
+    for (int k = 0; k < r.trajectory.size(); ++k) {
+      const ConstraintResidual res = sys.residual(r.trajectory.q.col(k));
+      REQUIRE(res.position_error <= 1e-10);
+      REQUIRE(res.rotation_error <= 1e-10);
+    }
+  }
+}

@@ -50,6 +50,7 @@ struct Query {
   int preimages = 64;
   std::optional<Arm> leader;
   bool simplify = true;
+  bool tighten = false;  ///< simplification by path tightening instead of random shortcuts
   double control_rate = kDefaultControlRate;  ///< Hz
 };
 
@@ -155,6 +156,8 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
           else rd.fail(f, s, "must be \"left\" or \"right\"");
         } else if (k == "simplify") {
           out.simplify = detail::boolean(rd, o, k, "options");
+        } else if (k == "tighten") {
+          out.tighten = detail::boolean(rd, o, k, "options");
         } else if (k == "control_rate") {
           out.control_rate = rd.positive(o, k, "options");
           if (out.control_rate < kMinControlRate || out.control_rate > kMaxControlRate)
@@ -226,6 +229,7 @@ inline PipelineSettings makeSettings(const Query& q) {
   s.planner.orientation = q.orientation;
   s.planner.max_preimages = q.preimages;
   s.simplify = q.simplify;
+  s.tighten = q.tighten;
   s.control_rate = q.control_rate;
   return s;
 }

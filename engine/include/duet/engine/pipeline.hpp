@@ -19,6 +19,11 @@ namespace duet {
 struct PipelineSettings {
   PlannerSettings planner;
   bool simplify = true;              ///< shortcutting on/off (the paper's ablation)
+  /// Simplify by tightenPath (path_tightening.hpp: shortcuts, greedy reach, an elastic band of corners)
+  /// instead of random shortcuts, within shortcut_time_limit. It spends its whole budget; on the iiwa shelves
+  /// its paths were up to 15 % shorter (docs/engine.md, "Path tightening"). Its edges are made at the planner's
+  /// step; refine() then checks and repairs them at the fine step.
+  bool tighten = false;
   int shortcut_attempts = 150;       ///< random shortcut attempts
   double shortcut_time_limit = 0.05; ///< s, wall-time budget of shortcutting
   double control_rate = kDefaultControlRate;  ///< Hz
