@@ -315,6 +315,7 @@ KdTree::KdTree(const WeightedWrappedMetric& metric) : metric_(metric), dim_(metr
     const auto u = static_cast<std::size_t>(j);
     w2f_[u] = weights_ok_ ? floatTowardZero(w2_[u] * scale_) : 0.0F;
     periodf_[u] = period[u] < kInf ? kTwoPiF : kInfF;
+    if (period[u] < kInf) wrapped_dims_[static_cast<std::size_t>(wrapped_count_++)] = j;
   }
 }
 
@@ -328,30 +329,39 @@ double KdTree::splitKey(int dim, double origin, double x) const {
 }
 
 bool KdTree::extendBounds(Bounds& b, const float* x) const {
-  // Fast path, branch-free over all kMaxDof entries (padding is 0 everywhere): is x inside already? An interval
-  // or a non-crossing arc (lo <= hi) contains x iff lo <= x <= hi; a crossing arc iff x >= lo or x <= hi.
-  unsigned outside = 0;
-  for (std::size_t u = 0; u < static_cast<std::size_t>(kMaxDof); ++u) {
-    const unsigned above = static_cast<unsigned>(x[u] >= b.lo[u]);
-    const unsigned below = static_cast<unsigned>(x[u] <= b.hi[u]);
-    const unsigned crossing = static_cast<unsigned>(b.lo[u] > b.hi[u]);
-    outside |= ((above & below) | (crossing & (above | below))) ^ 1U;
+  // Plain dimensions: min/max over all kMaxDof lanes at once (vector code); wrapped lanes are then restored and
+  // grown as arcs one by one.
+  using Dims = Eigen::Array<float, kMaxDof, 1>;
+  std::array<float, kMaxDof> wrapped_lo;
+  std::array<float, kMaxDof> wrapped_hi;
+  for (int k = 0; k < wrapped_count_; ++k) {
+    const auto u = static_cast<std::size_t>(wrapped_dims_[static_cast<std::size_t>(k)]);
+    wrapped_lo[static_cast<std::size_t>(k)] = b.lo[u];
+    wrapped_hi[static_cast<std::size_t>(k)] = b.hi[u];
   }
-  if (outside == 0) return false;
+  Eigen::Map<Dims> lo(b.lo.data());
+  Eigen::Map<Dims> hi(b.hi.data());
+  const Eigen::Map<const Dims> xa(x);
+  const bool grew = ((xa < lo) || (xa > hi)).any();
+  lo = lo.min(xa);
+  hi = hi.max(xa);
   bool changed = false;
-  for (int j = 0; j < dim_; ++j) {
-    const auto u = static_cast<std::size_t>(j);
-    if (metric_.wraps(j)) {
-      changed = extendArc(b.lo[u], b.hi[u], x[u]) || changed;
-    } else if (x[u] < b.lo[u]) {
-      b.lo[u] = x[u];
-      changed = true;
-    } else if (x[u] > b.hi[u]) {
-      b.hi[u] = x[u];
-      changed = true;
-    }
+  for (int k = 0; k < wrapped_count_; ++k) {
+    const auto u = static_cast<std::size_t>(wrapped_dims_[static_cast<std::size_t>(k)]);
+    b.lo[u] = wrapped_lo[static_cast<std::size_t>(k)];
+    b.hi[u] = wrapped_hi[static_cast<std::size_t>(k)];
+    changed = extendArc(b.lo[u], b.hi[u], x[u]) || changed;
   }
-  return changed;
+  return changed || grew;
+}
+
+bool KdTree::insideBox(const Node& node, const float* x) const {
+  // Vector form of the containment test on the derived box (the common case on insert: x is inside). A point
+  // that rounding puts just outside goes through extendBounds, which then finds it inside.
+  using Dims = Eigen::Array<float, kMaxDof, 1>;
+  const Dims d = (Eigen::Map<const Dims>(x) - Eigen::Map<const Dims>(node.centre.data())).abs();
+  const Dims to_centre = d.min(Eigen::Map<const Dims>(periodf_.data()) - d);
+  return (to_centre - Eigen::Map<const Dims>(node.half.data())).maxCoeff() <= 0.0F;
 }
 
 void KdTree::deriveBox(std::uint32_t node) {
@@ -517,7 +527,9 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
   int depth = 0;
   std::uint32_t id = root_;
   for (;;) {
-    if (extendBounds(bounds_[id], xf.data()) || nodes_[id].count == 0) deriveBox(id);
+    if (nodes_[id].count == 0 || !insideBox(nodes_[id], xf.data())) {
+      if (extendBounds(bounds_[id], xf.data())) deriveBox(id);
+    }
     Node& n = nodes_[id];
     ++n.count;
     if (n.left == kNone) break;

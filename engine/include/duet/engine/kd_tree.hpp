@@ -197,6 +197,7 @@ class KdTree {
   void setLeafBox(std::uint32_t node);
   bool extendBounds(Bounds& b, const float* x) const;  // true if the box grew
   void deriveBox(std::uint32_t node);
+  [[nodiscard]] bool insideBox(const Node& node, const float* x) const;
   [[nodiscard]] double splitKey(int dim, double origin, double x) const;
   [[nodiscard]] int widestDimension(const Bounds& b) const;
   [[nodiscard]] double splitOrigin(const Bounds& b, int dim) const;
@@ -216,6 +217,8 @@ class KdTree {
   std::array<double, kMaxDof> w2_{};      // squared weights, 0 beyond dim_
   std::array<float, kMaxDof> w2f_{};      // w2_ * scale_, rounded toward zero
   std::array<float, kMaxDof> periodf_{};  // float 2π on wrapped dimensions, +inf elsewhere
+  std::array<int, kMaxDof> wrapped_dims_{};  // the wrapped dimensions, ascending
+  int wrapped_count_ = 0;
   std::array<double, kMaxDof> coord_max_{};  // largest |normalised coordinate| inserted, per dimension
   double scale_ = 1.0;    // power of two bringing the largest w_j² into [1, 2) for the float pass
   bool weights_ok_ = true;  // every w_j² finite: the float pass can be scaled
