@@ -39,20 +39,9 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-// Length in the space of the leader joints and the follower's arm angle (iiwa follower), else 0.
+// IK-GCS's 8-D length (leader joints + follower arm angle), 0 where the follower has no arm angle.
 double qtildeLength(const duet::BimanualSystem& sys, const std::vector<duet::VectorX>& path) {
-  const auto* iiwa = dynamic_cast<const duet::IiwaIkSolver*>(&sys.followerIk());
-  if (!iiwa || path.size() < 2) return 0.0;
-  const int nL = sys.leaderDof(), nF = sys.followerDof();
-  double len = 0.0;
-  double psi_prev = iiwa->psiAndBranchOf(path[0].tail(nF)).psi;
-  for (std::size_t k = 1; k < path.size(); ++k) {
-    const double psi = iiwa->psiAndBranchOf(path[k].tail(nF)).psi;
-    const double dpsi = duet::wrapAngle(psi - psi_prev);
-    len += std::sqrt((path[k].head(nL) - path[k - 1].head(nL)).squaredNorm() + dpsi * dpsi);
-    psi_prev = psi;
-  }
-  return len;
+  return std::max(0.0, duet::armAngleSpaceLength(sys, path));
 }
 
 struct Case {

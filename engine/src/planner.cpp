@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/lie.hpp"
 #include "duet/kinematics/sampling.hpp"
 
@@ -457,6 +458,28 @@ double stateDistance(const BimanualSystem& sys, const VectorX& a, const VectorX&
 double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path, std::size_t first, std::size_t last) {
   double len = 0.0;
   for (std::size_t k = first + 1; k <= last && k < path.size(); ++k) len += stateDistance(sys, path[k - 1], path[k]);
+  return len;
+}
+
+double armAngleSpaceLength(const BimanualSystem& sys, const std::vector<VectorX>& path) {
+  const auto* iiwa = dynamic_cast<const IiwaIkSolver*>(&sys.followerIk());
+  if (iiwa == nullptr) return -1.0;
+  if (path.size() < 2) return 0.0;
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  double len = 0.0;
+  double psi_prev = iiwa->psiAndBranchOf(path[0].tail(nF)).psi;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    const double psi = iiwa->psiAndBranchOf(path[k].tail(nF)).psi;
+    double s = 0.0;
+    for (int i = 0; i < nL; ++i) {
+      const double x = path[k][i] - path[k - 1][i];
+      const double d = sys.wraps(i) ? wrapAngle(x) : x;
+      s += d * d;
+    }
+    const double dpsi = wrapAngle(psi - psi_prev);
+    len += std::sqrt(s + dpsi * dpsi);
+    psi_prev = psi;
+  }
   return len;
 }
 

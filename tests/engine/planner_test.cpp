@@ -451,3 +451,26 @@ TEST_CASE("the pipeline with path tightening gives verified iiwa trajectories, n
     }
   }
 }
+
+TEST_CASE("the arm-angle-space length reproduces the reference's 8-D distances between the iiwa key configurations") {
+  // Reference (scenes/iiwa_shelves.json, q_tilde = leader joints + psi): top -> middle 1.8827, middle -> bottom
+  // 0.7640 (psi 2.41, 1.45, 1.45), computed from the reference's own q_tilde vectors.
+  const Problem p = iiwaProblem();
+  const BimanualSystem& sys = *p.system;
+  auto state = [&](const char* name) {
+    const Endpoint e = keyConfiguration(p, name);
+    VectorX q(14);
+    q << e.q_left, e.q_right;  // the left arm leads in this setup
+    return q;
+  };
+  const VectorX top = state("top"), middle = state("middle"), bottom = state("bottom");
+  CHECK(armAngleSpaceLength(sys, {top, middle}) == Approx(1.88274).margin(2e-4));
+  CHECK(armAngleSpaceLength(sys, {middle, bottom}) == Approx(0.76395).margin(2e-4));
+  CHECK(armAngleSpaceLength(sys, {top}) == 0.0);
+  // additive along a path
+  const std::vector<VectorX> path{top, middle, bottom};
+  CHECK(armAngleSpaceLength(sys, path) ==
+        Approx(armAngleSpaceLength(sys, {top, middle}) + armAngleSpaceLength(sys, {middle, bottom})).epsilon(1e-12));
+  const Problem ur5 = platformProblem("dual_ur5", "ur5_none", "T1");
+  CHECK(armAngleSpaceLength(*ur5.system, std::vector<VectorX>{}) == -1.0);  // no arm angle: not defined
+}

@@ -131,7 +131,7 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
   const std::pair<const char*, const char*> queries[] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
   struct Row {
     std::string name;
-    std::vector<double> length, t_plan, t_pipe, duration, residual;
+    std::vector<double> length, length_qt, t_plan, t_pipe, duration, residual;
     int success = 0, runs = 0;
   };
   std::vector<Row> rows;
@@ -147,13 +147,14 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
       Pipeline pipe(p, makeSettings(q));
       const PipelineResult r = pipe.run(makeEndpoint(q.start), makeEndpoint(q.goal));
       const bool ok = r.status == PipelineStatus::kVerified;
+      const double length_qt = armAngleSpaceLength(*p.system, r.path);
       ++row.runs;
       std::cerr << row.name << " seed " << s << ": " << to_string(r.status) << " plan " << fmt(r.times.plan * 1e3, 1)
                 << " ms, pipeline " << fmt(r.times.total * 1e3, 1) << " ms, length " << fmt(r.length) << ", duration "
                 << fmt(r.duration) << " s" << (r.replans > 0 ? ", replans " + std::to_string(r.replans) : std::string()) << "\n";
       runs.push_back({{"query", row.name}, {"seed", s}, {"status", to_string(r.status)}, {"message", r.message},
                       {"t_plan_s", r.times.plan}, {"t_pipe_s", r.times.total}, {"length", r.length},
-                      {"replans", r.replans}, {"failed_attempts", r.failed_attempts},
+                      {"length_arm_angle_space", length_qt}, {"replans", r.replans}, {"failed_attempts", r.failed_attempts},
                       {"planner_time_s", r.plan.stats.time_total}, {"planner_iterations", r.plan.stats.iterations},
                       {"raw_length", r.raw_length}, {"duration_s", r.duration},
                       {"max_residual_position_m", r.max_residual_position},
@@ -161,6 +162,7 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
       if (!ok) continue;
       ++row.success;
       row.length.push_back(r.length);
+      row.length_qt.push_back(length_qt);
       row.t_plan.push_back(r.times.plan);
       row.t_pipe.push_back(r.times.total);
       row.duration.push_back(r.duration);
@@ -190,9 +192,14 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
   }
   std::cout << "| **duet (this machine)** median";
   for (const Row& r : rows) std::cout << " | " << fmt(median(r.length)) << " | " << fmt(median(r.t_plan), 3);
+  std::cout << " |\n";
+  // IK-GCS and IK-PRM measure length in Cohn et al.'s 8-D space (leader joints + follower arm angle psi).
+  std::cout << "| **duet (this machine)** median, 8-D length (leader + psi)";
+  for (const Row& r : rows) std::cout << " | " << fmt(median(r.length_qt)) << " | " << fmt(median(r.t_plan), 3);
   std::cout << " |\n\n";
-  std::cout << "| query | success | median length (C-space) | median t_plan [s] | median t_pipe [s] | median duration [s] | "
-               "Cohn et al. 2026 duration [s] | max residual |\n|---|---|---|---|---|---|---|---|\n";
+  std::cout << "| query | success | median length (C-space) | median length (leader + psi) | median t_plan [s] | "
+               "median t_pipe [s] | median duration [s] | Cohn et al. 2026 duration [s] | max residual |\n"
+               "|---|---|---|---|---|---|---|---|---|\n";
   int total_success = 0, total_runs = 0;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const Row& r = rows[k];
@@ -208,7 +215,7 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
     char res[32];
     std::snprintf(res, sizeof res, "%.1e", max_res);
     std::cout << "| " << r.name << " | " << r.success << "/" << r.runs << " | " << fmt(median(r.length)) << " | "
-              << fmt(median(r.t_plan), 3) << " | " << fmt(median(r.t_pipe), 3) << " | " << fmt(median(r.duration)) << " | "
+              << fmt(median(r.length_qt)) << " | " << fmt(median(r.t_plan), 3) << " | " << fmt(median(r.t_pipe), 3) << " | " << fmt(median(r.duration)) << " | "
               << cohn << " | " << res << " |\n";
   }
   const double rate = total_runs ? static_cast<double>(total_success) / total_runs : 0.0;
@@ -218,7 +225,8 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
                         {"time_limit_s", opt.time_limit}, {"runs", runs}, {"success_rate", rate}};
     for (const Row& r : rows)
       j["queries"].push_back({{"query", r.name}, {"success", r.success}, {"runs", r.runs},
-                              {"median_length", num(median(r.length))}, {"median_t_plan_s", num(median(r.t_plan))},
+                              {"median_length", num(median(r.length))},
+                              {"median_length_arm_angle_space", num(median(r.length_qt))}, {"median_t_plan_s", num(median(r.t_plan))},
                               {"median_t_pipe_s", num(median(r.t_pipe))}, {"median_duration_s", num(median(r.duration))}});
     if (!writeJson(opt.json_file, j)) return kExitBadInput;
   }

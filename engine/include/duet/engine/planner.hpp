@@ -175,5 +175,9 @@ double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path);
 double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path, std::size_t first, std::size_t last);
 /// Unweighted C-space distance of two full states (2-norm of the wrapped difference).
 double stateDistance(const BimanualSystem& sys, const VectorX& a, const VectorX& b);
+/// Length of a path in the space of the leader joints and the follower's arm angle psi (Cohn et al.'s 8-D
+/// q-tilde, the measure of IK-GCS and IK-PRM in the paper's Table I): the sum of the 2-norms of consecutive
+/// differences, psi wrapped. Only for a follower with the analytic iiwa solver; -1 otherwise.
+double armAngleSpaceLength(const BimanualSystem& sys, const std::vector<VectorX>& path);
 
 }  // namespace duet
