@@ -264,6 +264,8 @@ inline std::string summarize(const PipelineResult& r) {
   if (r.replans > 0 || r.blocked_steps > 0)
     os << "repairs:       " << r.blocked_steps << " blocked steps, " << r.repairs << " repaired locally, " << r.replans
        << " replans\n";
+  for (std::size_t k = 0; k < r.failed_attempts.size(); ++k)
+    os << "attempt " << k + 1 << ":     " << r.failed_attempts[k] << "\n";
   os << "duration:      " << r.duration << " s (" << r.trajectory.size() << " samples)\n";
   os.unsetf(std::ios::fixed);
   os.precision(3);
