@@ -45,7 +45,10 @@ duet::RetimingLimits benchLimits(int dof) {
   return lim;
 }
 
-void BM_Toppra(benchmark::State& state) {
+// BM_Toppra: the default knot grid (B = the argument; the count N is larger: every knot plus at least two
+// intervals per segment, reported as `gridpoints`); BM_ToppraUniform: exactly the argument's gridpoints, the
+// count the peer figures (the toppra C++ library at 100 / 1000 gridpoints) are given for.
+void runToppra(benchmark::State& state, duet::GridMode mode) {
   const int dof = static_cast<int>(state.range(0));
   const int grid = static_cast<int>(state.range(1));
   duet::PathSpline path;
@@ -55,8 +58,9 @@ void BM_Toppra(benchmark::State& state) {
   }
   duet::ToppraSettings st;
   st.num_gridpoints = grid;
+  st.grid = mode;
   const duet::Toppra toppra(benchLimits(dof), st);
-  duet::ToppraWorkspace ws(grid);
+  duet::ToppraWorkspace ws(toppra.gridpointCount(path));
   double duration = toppra.retime(path, ws).duration;  // warm-up
   for (auto _ : state) {
     const duet::ToppraResult res = toppra.retime(path, ws);
@@ -68,8 +72,12 @@ void BM_Toppra(benchmark::State& state) {
     duration = res.duration;
   }
   state.counters["duration_s"] = duration;
+  state.counters["gridpoints"] = toppra.gridpointCount(path);
 }
+void BM_Toppra(benchmark::State& state) { runToppra(state, duet::GridMode::kKnots); }
+void BM_ToppraUniform(benchmark::State& state) { runToppra(state, duet::GridMode::kUniform); }
 BENCHMARK(BM_Toppra)->Args({14, 100})->Args({14, 1000})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ToppraUniform)->Args({14, 100})->Args({14, 1000})->Unit(benchmark::kMicrosecond);
 
 void BM_TrajectorySampleRaw(benchmark::State& state) {
   const int dof = static_cast<int>(state.range(0));

@@ -212,3 +212,47 @@ TEST_CASE("retiming on the knot grid within the reserved gridpoint count allocat
     CHECK(total > 0.0);
   }
 }
+
+TEST_CASE("a short last or first segment after a turn-back is crossed in bounded time on the knot grid",
+          "[toppra][grid]") {
+  // The path turns back just before its end (or just after its start): the spline nearly stops at that knot.
+  // The greedy forward pass used to arrive at rest (sdot ~ 0) at the gridpoint before the last, and the last
+  // interval, at rest at both ends, took 2 h / (sdot_i + sdot_i+1) = unbounded time (a UR5 path retimed to
+  // 9.6e6 s). With the interior reach rule of the backward pass the duration must stay close to the uniform
+  // grid's.
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 1 + static_cast<int>(rng() % 6);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Eigen::VectorXd d(n);
+    for (int i = 0; i < n; ++i) d[i] = u(rng);
+    d.normalize();
+    const double back = 0.005 + 0.02 * std::abs(u(rng));
+    Eigen::MatrixXd w(n, 3);
+    if (trial % 2 == 0) {  // out, then a short way back at the end
+      w.col(0).setZero();
+      w.col(1) = d;
+      w.col(2) = d * (1.0 - back);
+    } else {  // a short way out at the start, then back and on
+      w.col(0).setZero();
+      w.col(1) = d * back;
+      w.col(2) = -d;
+    }
+    PathSpline p;
+    REQUIRE(p.build(w) == PathStatus::kOk);
+    const RetimingLimits limits = duet::test::randomLimits(rng, n);
+    double duration[2] = {0.0, 0.0};
+    for (int mode = 0; mode < 2; ++mode) {
+      ToppraSettings st;
+      st.grid = mode == 0 ? GridMode::kKnots : GridMode::kUniform;
+      st.num_gridpoints = 4;  // coarse: the short segment is a single interval
+      ToppraWorkspace ws(Toppra(limits, st).gridpointCount(p));
+      const ToppraResult r = Toppra(limits, st).retime(p, ws);
+      REQUIRE(r.status == ToppraStatus::kOk);
+      duration[mode] = r.time.back();
+    }
+    INFO("trial " << trial << ": knots " << duration[0] << " s, uniform " << duration[1] << " s");
+    CHECK(std::isfinite(duration[0]));
+    CHECK(duration[0] < 3.0 * duration[1]);
+  }
+}

@@ -271,6 +271,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   }
 
   // ---- pass 2 (backward): controllable sets K_i = [0, hi_i]. ----
+  constexpr double kInteriorReach = 0.05;
   // The origin (x = 0, u = 0) satisfies every stage row (no constant terms), so 0 is in every K_i and only the
   // upper end needs an LP: hi_i = max x over the stage rows with x + 2 Delta u in K_{i+1}.
   ws.hi_[N - 1] = 0.0;  // end at rest
@@ -293,7 +294,12 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     // midpoint velocity (kKnots)
     rp[0] = two_delta;
     rq[0] = 1.0;
-    rlo[0] = 0.0;
+    // hi_i is the largest x_i from which K_{i+1} is reachable; from it only K_{i+1}'s lower end may be. With
+    // that end at 0 the greedy forward pass could arrive at rest at an interior gridpoint, and an interval with
+    // x = 0 at both ends has no finite time (2 ds / (sdot_i + sdot_i+1)). So hi_i asks for at least
+    // kInteriorReach * hi_{i+1} at an interior gridpoint (relaxed to 0 where even x_i = 0 cannot reach it).
+    const double reach_lo = i + 2 < N ? kInteriorReach * ws.hi_[i + 1] : 0.0;
+    rlo[0] = reach_lo;
     rhi[0] = ws.hi_[i + 1];
     for (int j = 0; j < n; ++j) {
       rp[1 + j] = al[j];
@@ -344,7 +350,12 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     lp.lo = rlo;
     lp.hi = rhi;
     lp.count = rows;
-    const Lp2Result sol = solveLp2(lp);
+    Lp2Result sol = solveLp2(lp);
+    if (sol.status != Lp2Status::kOptimal && reach_lo > 0.0) {
+      for (int r = 0; r < rows; ++r)
+        if (rid[r] == 0) rlo[r] = 0.0;
+      sol = solveLp2(lp);
+    }
     if (sol.status != Lp2Status::kOptimal) {
       res.status = ToppraStatus::kInfeasibleAtStage;
       res.stage = static_cast<int>(i);
