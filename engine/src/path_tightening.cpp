@@ -370,14 +370,14 @@ TighteningStats tightenPath(const BimanualSystem& sys, const BimanualSystem* swa
                             const TighteningSettings& s, SystemWorkspace& ws, std::mt19937_64& rng) {
   const auto t0 = Clock::now();
   TighteningStats stats;
-  stats.initial_length = stats.length = pathLength(sys, path);
   stats.corners = static_cast<int>(path.size());
   for (const VectorX& q : path) {
-    if (q.size() != sys.dof()) {
+    if (q.size() != sys.dof()) {  // before any length: pathLength would index past a short state
       stats.status = TighteningStatus::kInvalidInput;
       return stats;
     }
   }
+  stats.initial_length = stats.length = pathLength(sys, path);
   if (swapped && (swapped->dof() != sys.dof() || swapped->leader() != sys.follower())) {
     stats.status = TighteningStatus::kInvalidInput;
     return stats;

@@ -72,7 +72,7 @@ enum class TighteningStatus {
   kStepLimit,     ///< max_steps ran out
   kNoBudget,      ///< time_limit <= 0 or the deadline already passed: the path is unchanged
   kTooShort,      ///< fewer than 3 states: nothing to tighten, the path is unchanged
-  kInvalidInput,  ///< a state of the wrong size, or swapped not the role-swapped system of sys
+  kInvalidInput,  ///< a state of the wrong size, or swapped not the role-swapped system of sys (lengths 0)
 };
 const char* to_string(TighteningStatus s);
 
