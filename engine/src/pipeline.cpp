@@ -28,6 +28,13 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 
+// Replaces path[a+1 .. b] by `states` (whose last state is the new path[b]); returns the index of that state.
+std::size_t splice(std::vector<VectorX>& path, std::size_t a, std::size_t b, const std::vector<VectorX>& states) {
+  path.erase(path.begin() + static_cast<std::ptrdiff_t>(a + 1), path.begin() + static_cast<std::ptrdiff_t>(b + 1));
+  path.insert(path.begin() + static_cast<std::ptrdiff_t>(a + 1), states.begin(), states.end());
+  return a + states.size();
+}
+
 // A state of `from` (leader-first) expressed for its role-swapped system.
 VectorX swapped(const BimanualSystem& from, const VectorX& q) {
   VectorX out;
@@ -177,8 +184,8 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
                                           [](const VectorX&) {});
     if (e.reached) continue;
     ++r.blocked_steps;
-    // Plan locally between states on either side of the blocked step, at the fine step, so every step of
-    // the replacement is itself checked at the fine resolution; widen the window when that fails.
+    // Every replacement below is made at the fine step, so its own steps need no further check: the walk
+    // continues after it.
     bool repaired = false;
     std::string last_failure;
     // First bridge the step: a fine walk from a state before it to a state after it (nearest pairs first).
@@ -194,9 +201,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
                  .reached)
           continue;
         bridge.back() = path[b];
-        path.erase(path.begin() + static_cast<std::ptrdiff_t>(a + 1), path.begin() + static_cast<std::ptrdiff_t>(b + 1));
-        path.insert(path.begin() + static_cast<std::ptrdiff_t>(a + 1), bridge.begin(), bridge.end());
-        k = a + bridge.size();  // the bridge's steps are fine already; continue after it
+        k = splice(path, a, b, bridge);
         repaired = true;
       }
     }
@@ -204,6 +209,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
       ++r.repairs;
       continue;
     }
+    // Else plan locally between states on either side of it, widening the window when that fails.
     for (const std::size_t w : {std::size_t{4}, std::size_t{16}, std::size_t{64}}) {
       const std::size_t a = k - 1 >= w ? k - 1 - w : 0;
       const std::size_t b = std::min(path.size() - 1, k + w);
@@ -223,9 +229,8 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
       lp.path.back() = path[b];
       // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
       (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit);
-      path.erase(path.begin() + static_cast<std::ptrdiff_t>(a), path.begin() + static_cast<std::ptrdiff_t>(b + 1));
-      path.insert(path.begin() + static_cast<std::ptrdiff_t>(a), lp.path.begin(), lp.path.end());
-      k = a + lp.path.size() - 1;  // the replacement's steps are fine already; continue after it
+      lp.path.erase(lp.path.begin());  // path[a] itself stays
+      k = splice(path, a, b, lp.path);
       ++r.repairs;
       repaired = true;
       break;
@@ -321,8 +326,7 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
     // A shortcut pulls the path taut against the obstacles, where the motion between two valid states can
     // graze one: its steps must also pass the fine segment check.
     if (fine != nullptr && !stepsFree(path[i], segment, *fine)) continue;
-    path.erase(path.begin() + static_cast<std::ptrdiff_t>(i + 1), path.begin() + static_cast<std::ptrdiff_t>(j + 1));
-    path.insert(path.begin() + static_cast<std::ptrdiff_t>(i + 1), segment.begin(), segment.end());
+    (void)splice(path, i, j, segment);
     ++accepted;
   }
   unwrapPath(sys, path);
