@@ -178,6 +178,19 @@ IkStatus IiwaIkSolver::finish(const Eigen::Isometry3d& X_BT, VectorX& q) const {
   return dp <= kAnalyticTolerance && dr <= kAnalyticTolerance ? IkStatus::kSolved : IkStatus::kNotConverged;
 }
 
+bool IiwaIkSolver::outsideWorkspace(const Eigen::Isometry3d& X_BT) const {
+  if (!isValidTarget(X_BT)) return false;
+  const Eigen::Isometry3d T07 = X_BT * C_inv_;
+  const Eigen::Vector3d x = T07.translation() - dh_.d_wf * T07.linear().col(2) - Eigen::Vector3d(0.0, 0.0, dh_.d_bs);
+  const double c4 = (x.squaredNorm() - dh_.d_se * dh_.d_se - dh_.d_ew * dh_.d_ew) / (2.0 * dh_.d_se * dh_.d_ew);
+  const double slack = polish_ ? 1e-6 : 1e-9;
+  if (!(std::abs(c4) <= 1.0 + slack)) return std::isfinite(c4);
+  // Both elbow branches q4 = +-acos(c4) beyond joint 4's limits.
+  const double t4 = std::acos(clampUnit(c4));
+  const double reach4 = std::max(model_->upperLimits()[3], -model_->lowerLimits()[3]);
+  return t4 > reach4 + slack;
+}
+
 IkStatus IiwaIkSolver::solve(const Eigen::Isometry3d& X_BT, double psi, int branch, VectorX& q_out) const {
   if (branch < 0 || branch >= kNumBranches || !std::isfinite(psi) || !isValidTarget(X_BT)) return IkStatus::kInvalidInput;
   Prepared p;

@@ -198,6 +198,14 @@ IkStatus Ur5IkSolver::finish(const Eigen::Isometry3d& X_BT, VectorX& q) const {
   return dp <= kAnalyticTolerance && dr <= kAnalyticTolerance ? IkStatus::kSolved : IkStatus::kNotConverged;
 }
 
+bool Ur5IkSolver::outsideWorkspace(const Eigen::Isometry3d& X_BT) const {
+  if (!isValidTarget(X_BT)) return false;
+  const Eigen::Isometry3d T06 = A_inv_ * X_BT * C_inv_;
+  const Eigen::Vector3d o5 = T06.translation() - dh_.d6 * T06.linear().col(2);
+  const double slack = polish_ ? 1e-6 : 1e-9;
+  return std::hypot(o5.x(), o5.y()) * (1.0 + slack) < dh_.d4;
+}
+
 IkStatus Ur5IkSolver::solveBranch(const Eigen::Isometry3d& X_BT, int branch, double theta6_free, VectorX& q_out) const {
   if (branch < 0 || branch >= kNumBranches || !std::isfinite(theta6_free) || !isValidTarget(X_BT))
     return IkStatus::kInvalidInput;

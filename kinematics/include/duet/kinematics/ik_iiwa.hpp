@@ -89,6 +89,9 @@ class IiwaIkSolver final : public IkSolver {
   /// up to out.limit solutions.
   [[nodiscard]] IkStatus solveAll(const Eigen::Isometry3d& X_BT_target, IkWorkspace& ws,
                                   IkSolutions& out) const override;
+  /// IkSolver: the shoulder-wrist distance |W - S| cannot be made by the elbow within its limits, i.e.
+  /// |cos q4| > 1 or acos(cos q4) beyond both limits of joint 4 (slack 1e-9, 1e-6 when polishing).
+  [[nodiscard]] bool outsideWorkspace(const Eigen::Isometry3d& X_BT_target) const override;
   /// X_BT of the DH model (DH(q) C).
   [[nodiscard]] Eigen::Isometry3d analyticFk(const Eigen::Ref<const VectorX>& q) const;
   /// True when solutions are polished on the model (it deviates from the ideal geometry by > 1e-13).

@@ -71,6 +71,14 @@ class IkSolver {
   /// parameter; numeric: distinct solutions from diverse seeds). kSolved when out.size > 0.
   [[nodiscard]] virtual IkStatus solveAll(const Eigen::Isometry3d& X_BT_target, IkWorkspace& ws,
                                           IkSolutions& out) const = 0;
+  /// True only when no configuration within the joint limits reaches the target: a closed-form necessary
+  /// condition, far cheaper than a solve, so that a caller can skip a numeric solve that must fail. False
+  /// means "may be reachable" (the default claims nothing). Implementations decide with a small slack on the
+  /// reachable side, so a target on the boundary of the workspace (a singular configuration) is not claimed.
+  [[nodiscard]] virtual bool outsideWorkspace(const Eigen::Isometry3d& X_BT_target) const {
+    (void)X_BT_target;
+    return false;
+  }
 };
 
 /// True when every entry of the pose is finite and its rotation is orthonormal with det +1 to 1e-6.

@@ -71,6 +71,10 @@ class Ur5IkSolver final : public IkSolver {
                                   IkSolutions& out) const override;
   /// Same without a workspace.
   [[nodiscard]] IkStatus solveAll(const Eigen::Isometry3d& X_BT_target, IkSolutions& out) const;
+  /// IkSolver: the wrist point lies inside the cylinder of radius d4 about joint 1's axis, where no branch
+  /// exists (slack 1e-9, 1e-6 when polishing). Only this first condition of the closed form is tested: the
+  /// elbow's needs the whole shoulder/wrist solution, as costly as a solve.
+  [[nodiscard]] bool outsideWorkspace(const Eigen::Isometry3d& X_BT_target) const override;
   /// One branch of the ideal closed form (principal angles, not limit-checked, not polished); theta6_free is
   /// used at the wrist singularity.
   [[nodiscard]] IkStatus solveBranch(const Eigen::Isometry3d& X_BT_target, int branch, double theta6_free,
