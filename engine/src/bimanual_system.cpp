@@ -55,6 +55,9 @@ BimanualSystem::BimanualSystem(std::shared_ptr<const BimanualSetup> setup, std::
   if (!setup_ || !world_) throw std::invalid_argument("BimanualSystem: setup and collision world are required");
   if (!(settings.follower_weight > 0.0) || !(settings.singularity_margin >= 0.0))
     throw std::invalid_argument("BimanualSystem: follower_weight must be > 0 and singularity_margin >= 0");
+  if (settings.step_ik_evaluations < 1)
+    throw std::invalid_argument("BimanualSystem: step_ik_evaluations = " + std::to_string(settings.step_ik_evaluations) +
+                                " must be >= 1");
   for (Arm a : {Arm::kLeft, Arm::kRight}) {
     const ArmSetup& arm = setup_->arm(a);
     if (arm.ee_link != arm.model->tipLink())
@@ -62,6 +65,9 @@ BimanualSystem::BimanualSystem(std::shared_ptr<const BimanualSetup> setup, std::
                                   " arm's ee link must be the tip of its model chain");
     ik_[index(a)] = makeIkSolver(arm.model);
     corrector_[index(a)] = std::make_shared<const DlsIkSolver>(arm.model);
+    DlsSettings step;
+    step.max_iterations = settings.step_ik_evaluations;
+    step_corrector_[index(a)] = std::make_shared<const DlsIkSolver>(arm.model, step);
   }
   if (std::string(followerIk().method()) == "dls") {
     DlsSettings quick;
@@ -105,6 +111,16 @@ Eigen::Isometry3d BimanualSystem::followerTipTarget(const Eigen::Ref<const Vecto
 IkStatus BimanualSystem::lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                               SystemWorkspace& ws, VectorX& q_F) const {
   return followerCorrector().solve(followerTipTarget(q_L), seed_F, ws.ik, q_F);
+}
+
+IkStatus BimanualSystem::liftStep(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
+                                  SystemWorkspace& ws, VectorX& q_F) const {
+  const Eigen::Isometry3d target = followerTipTarget(q_L);
+  if (followerIk().outsideWorkspace(target)) {
+    ws.ik.iterations = 0;
+    return IkStatus::kUnreachable;
+  }
+  return step_corrector_[index(follower())]->solve(target, seed_F, ws.ik, q_F);
 }
 
 IkStatus BimanualSystem::liftRandom(const Eigen::Ref<const VectorX>& q_L, std::mt19937_64& rng, SystemWorkspace& ws,

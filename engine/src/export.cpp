@@ -59,6 +59,7 @@ nlohmann::json statsJson(const PlannerStats& s) {
           {"nn_queries", s.nn_queries},
           {"interpolation_steps", s.interpolation.steps},
           {"ik_calls", s.interpolation.ik_calls},
+          {"ik_evaluations", s.interpolation.ik_evaluations},
           {"collision_checks", s.interpolation.collision_checks},
           {"time_total_s", s.time_total},
           {"time_sampling_s", s.time_sampling},

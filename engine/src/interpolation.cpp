@@ -41,7 +41,9 @@ StateStatus interpolationStep(const BimanualSystem& sys, const Eigen::Ref<const 
   out.head(nL) = q_L;
   VectorX q_F(nF);
   ++counters.ik_calls;
-  if (sys.lift(q_L, seed_F, ws, q_F) != IkStatus::kSolved) {
+  const IkStatus ik = sys.liftStep(q_L, seed_F, ws, q_F);
+  counters.ik_evaluations += static_cast<std::uint64_t>(ws.ik.iterations);
+  if (ik != IkStatus::kSolved) {
     ++counters.ik_failures;
     return StateStatus::kIkFailed;
   }

@@ -49,6 +49,11 @@ struct SystemSettings {
   /// Number of leader samples used to build the reachability box; 0 disables the box.
   int reachability_samples = 4000;
   std::uint64_t reachability_seed = 0xb0c5;
+  /// FK+Jacobian evaluations allowed to the corrector of one interpolation step (liftStep). A step of up to
+  /// joint_step from a valid state converges in 4 to 6 of them (iiwa, 0.02 rad): a corrector still short of
+  /// the target after 12 is walking toward an unreachable one, and the general budget (40) only wastes time
+  /// there. Must be >= 1.
+  int step_ik_evaluations = 12;
 };
 
 /// Per-thread scratch of one planner (or one user) of a BimanualSystem. Not thread-safe.
@@ -110,6 +115,11 @@ class BimanualSystem {
   /// The chart sigma: the follower configuration for q_L by the follower's IK warm-started from seed_F.
   [[nodiscard]] IkStatus lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                               SystemWorkspace& ws, VectorX& q_F) const;
+  /// lift() for one interpolation step (seed_F one step from the solution): the same corrector with the
+  /// budget of SystemSettings::step_ik_evaluations, so that steps toward unreachable targets fail fast; a
+  /// target the follower's closed form proves unreachable (IkSolver::outsideWorkspace) fails with no solve.
+  [[nodiscard]] IkStatus liftStep(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
+                                  SystemWorkspace& ws, VectorX& q_F) const;
 
   /// The chart for a sample: the follower for q_L on a random branch / redundancy (analytic followers: a
   /// random one of all IK solutions; numeric followers: a short-budget solve from a random seed, so that the
@@ -152,6 +162,7 @@ class BimanualSystem {
   std::shared_ptr<const CollisionWorld> world_;
   std::shared_ptr<const IkSolver> ik_[2];
   std::shared_ptr<const IkSolver> corrector_[2];
+  std::shared_ptr<const IkSolver> step_corrector_[2];  // corrector_ with the step budget
   std::shared_ptr<const IkSolver> sampling_ik_;  // short-budget DLS for numeric followers, else null
   Eigen::Isometry3d X_LR_, T_LF_;
   Arm leader_;

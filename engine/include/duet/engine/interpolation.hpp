@@ -37,6 +37,7 @@ struct InterpolationCounters {
   std::uint64_t steps = 0;           ///< predictor-corrector steps attempted
   std::uint64_t ik_calls = 0;
   std::uint64_t ik_failures = 0;     ///< follower (or leader) IK did not converge
+  std::uint64_t ik_evaluations = 0;  ///< FK+Jacobian evaluations of the step correctors (numeric IK only)
   std::uint64_t limit_failures = 0;
   std::uint64_t singular_failures = 0;
   std::uint64_t collision_checks = 0;
