@@ -416,6 +416,10 @@ PlanResult RrtConnectPlanner::plan(const std::vector<VectorX>& starts, const std
     if (r.stats.iterations >= settings_.max_iterations) return finish(PlanStatus::kIterationLimit);
     if (A->states.size() + B->states.size() >= settings_.max_nodes) return finish(PlanStatus::kNodeLimit);
     ++r.stats.iterations;
+    if (settings_.balance_trees && A->states.size() > B->states.size()) {
+      std::swap(A, B);
+      a_is_start = !a_is_start;
+    }
     const auto ts = Clock::now();
     bool have_sample;
     if (unit(rng_) < settings_.goal_bias) {

@@ -70,6 +70,11 @@ struct PlannerSettings {
   /// singular set the other arm drives, so the trees cross the follower's branch boundaries instead of
   /// stopping at them.
   bool dual_chart = true;
+  /// Extend the smaller tree in each iteration (ties alternate), and connect the other one toward it. With
+  /// plain alternation a tree whose root sits in a pocket (the shelves) stays small while the other one
+  /// floods the free space with densified edges; balancing sends the samples to the trapped tree until it
+  /// is out. On the iiwa shelves it cuts the nodes per plan ~4x (docs/engine.md).
+  bool balance_trees = true;
   SamplerMode sampler = SamplerMode::kJoint;
   OrientationConstraint orientation;        ///< Cartesian mode only
   /// Workspace box of the Cartesian sampler (world frame); empty = the system's reachability box.
