@@ -1,6 +1,7 @@
 #include "duet/engine/kd_tree.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -26,28 +27,33 @@ bool lessByDistance(const Neighbor& a, const Neighbor& b) {
   return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
 }
 
-// Result sets hold squared distances while searching; worst() is the pruning radius (exclusive).
+// Result sets hold squared distances while searching. worst() bounds what can still enter (inclusive: a point at
+// exactly worst() may still win a tie by a lower index); offer() decides exactly, by (distance, index), so the
+// result does not depend on the order in which points are offered.
 struct NearestSet {
   double best = kInf;
   std::uint32_t index = kNoNeighbor;
   [[nodiscard]] double worst() const { return best; }
-  void add(std::uint32_t i, double d2) {
-    best = d2;
-    index = i;
+  void offer(std::uint32_t i, double d2) {
+    if (d2 < best || (d2 == best && i < index)) {
+      best = d2;
+      index = i;
+    }
   }
 };
 
 struct KNearestSet {
-  std::vector<Neighbor>* out;  // max-heap on distance while size == k
+  std::vector<Neighbor>* out;  // max-heap on (distance, index) while size == k
   std::size_t k;
   double bound = kInf;
   [[nodiscard]] double worst() const { return bound; }
-  void add(std::uint32_t i, double d2) {
+  void offer(std::uint32_t i, double d2) {
     std::vector<Neighbor>& h = *out;
     if (h.size() < k) {
       h.push_back({i, d2});
       std::push_heap(h.begin(), h.end(), lessByDistance);
     } else {
+      if (!lessByDistance({i, d2}, h.front())) return;
       std::pop_heap(h.begin(), h.end(), lessByDistance);
       h.back() = {i, d2};
       std::push_heap(h.begin(), h.end(), lessByDistance);
@@ -64,7 +70,9 @@ struct RadiusSet {
   std::vector<Neighbor>* out;
   double bound;  // smallest double > r², so that d² <= r² is kept
   [[nodiscard]] double worst() const { return bound; }
-  void add(std::uint32_t i, double d2) { out->push_back({i, d2}); }
+  void offer(std::uint32_t i, double d2) {
+    if (d2 < bound) out->push_back({i, d2});
+  }
   void finish() {
     std::sort(out->begin(), out->end(), lessByDistance);
     for (Neighbor& n : *out) n.distance = std::sqrt(n.distance);
@@ -81,7 +89,7 @@ double radiusBound(double r) {
 // dimensions (|Δ| -> min(|Δ|, 2π - |Δ|)), +inf elsewhere. Returns false, leaving d2 unset, when after half of
 // the dimensions no slot is below `worst` (partial sums only grow). The slot loop has a fixed trip count so it
 // vectorises; sums are over dimensions in order, so results do not depend on the slot.
-constexpr int kBlock = KdTree::kLeafCapacity;
+constexpr int kBlock = 16;  // LinearScan block (independent of the k-d tree leaf size)
 bool blockDistances(const double* coords, const double* qn, const double* w2, const double* period, int dim,
                     double worst, double* d2) {
   using Lanes = Eigen::Array<double, kBlock, 1>;  // fixed size: Eigen emits unrolled packet code
@@ -168,7 +176,7 @@ void LinearScan::scan(const Eigen::Ref<const Eigen::VectorXd>& q, ResultSet& res
     }
     const std::size_t count = std::min<std::size_t>(kBlock, size_ - first);
     for (std::size_t s = 0; s < count; ++s) {
-      if (d2[s] < results.worst()) results.add(static_cast<std::uint32_t>(first + s), d2[s]);
+      if (d2[s] < results.worst()) results.offer(static_cast<std::uint32_t>(first + s), d2[s]);
     }
   }
 }
@@ -200,9 +208,79 @@ void LinearScan::radius(const Eigen::Ref<const Eigen::VectorXd>& q, double r, st
 }
 
 // ---------------------------------------------------------------------------------------------- KdTree
+//
+// Float pass (a lower bound, never an answer). Every float below is the round-to-nearest image of a double of the
+// exact computation: normalised coordinates c and q (or c + 2π, q + 2π in frame 1), box ends lo and hi, 2π. On
+// dimension j let A_j = max(1, |q_j|, M_j), M_j the largest |normalised coordinate| ever inserted there. Each float
+// difference |c - q|, lo - q, q - hi, and the wrapped alternatives 2π - |c - q| and 2π - (hi - lo) - gap, is then
+// within 50 u A_j of its exact value (u = 2^-24: a few roundings of magnitudes <= 2 A_j + 4π each), far below the
+// slack kSlack * A_j that is subtracted (clamped at 0) before squaring: the per-dimension terms never exceed the
+// exact ones. The weighted sum of those non-negative terms has relative error <= 20 u with weights rounded toward
+// zero (subnormal results add an absolute error < 2^-140). So a float bound lb satisfies
+// lb <= exact * scale_ * (1 + 1.2e-6) + 2^-140, and threshold() maps the exact pruning radius w to a float
+// >= w * scale_ * (1 + 1e-5) + 1e-37: a point or box whose exact bound is <= w is never pruned. Coordinates,
+// queries or weights outside the range where this holds (|value| > 1e18, w² not finite) disable the float
+// bounds (they become 0: everything is checked exactly).
+//
+// Frames (wrapped dimensions only). A box end is a float image of a stored normalised coordinate x in frame 0
+// (x itself, in [-π, π]) or in frame 1 (x + 2π if x < 0, else x: in [0, 2π)). Each node chooses its frame per
+// wrapped dimension when it is created from known points (leaf split, rebuild): the one giving the shorter
+// interval, so a cluster straddling ±π (short in frame 1) no longer gets a whole-circle box. Insertion then only
+// grows the interval by min/max in that fixed frame (vector min/max; wrapped lanes of a frame-1 node shifted
+// first). Queries need no frame bits: for any real q and interval [lo, hi] of width w < 2π, with
+// g = max(lo - q, q - hi, 0), the value min(g, 2π - w - g), clamped at 0, never exceeds the circular distance from
+// q to the arc the interval represents (the k = 0 image of q gives g; an image q ± 2π beyond the far end gives
+// 2π - w - g; one inside the interval makes 2π - w - g <= 0). It is exact when q and the interval lie in one
+// window of width 2π, which holds for frame 0 and, in practice, for frame 1 (a frame-1 interval starts at a
+// non-negative point, and q < 0 then reads as q + 2π >= π).
+
+namespace {
+
+constexpr float kInfF = std::numeric_limits<float>::infinity();
+constexpr double kSlack = 1e-4;          // per-dimension absolute slack, times A_j (see above)
+constexpr double kThresholdRel = 1e-5;   // relative margin of threshold()
+constexpr double kThresholdAbs = 1e-37;  // absolute margin of threshold() (subnormal roundings)
+constexpr double kFloatRange = 1e18;     // |values| beyond this disable the float pass
+constexpr float kPiF = static_cast<float>(std::numbers::pi);
+constexpr float kTwoPiF = static_cast<float>(kTwoPi);
+using Dims = Eigen::Array<float, kMaxDof, 1>;  // fixed size: Eigen emits unrolled packet code
+
+// x rounded to float toward zero (x >= 0).
+float floatTowardZero(double x) {
+  float f = static_cast<float>(x);
+  if (static_cast<double>(f) > x) f = std::nextafter(f, 0.0F);
+  return f;
+}
+
+// x rounded to float toward +inf.
+float floatUp(double x) {
+  if (!(x <= static_cast<double>(std::numeric_limits<float>::max()))) return kInfF;
+  float f = static_cast<float>(x);
+  if (static_cast<double>(f) < x) f = std::nextafter(f, kInfF);
+  return f;
+}
+
+}  // namespace
 
 KdTree::KdTree(const WeightedWrappedMetric& metric) : metric_(metric), dim_(metric.dimension()) {
-  metricArrays(metric_, w2_.data(), period_.data());
+  std::array<double, kMaxDof> period{};
+  metricArrays(metric_, w2_.data(), period.data());
+  double max_w2 = 0.0;
+  for (int j = 0; j < dim_; ++j) max_w2 = std::max(max_w2, w2_[static_cast<std::size_t>(j)]);
+  if (std::isfinite(max_w2) && max_w2 > 0.0) {
+    int e = 0;
+    (void)std::frexp(max_w2, &e);     // max_w2 = m * 2^e, m in [0.5, 1)
+    scale_ = std::ldexp(1.0, 1 - e);  // max_w2 * scale_ in [1, 2)
+  } else {
+    weights_ok_ = false;
+  }
+  float_ok_ = weights_ok_;
+  for (int j = 0; j < kMaxDof; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    w2f_[u] = weights_ok_ ? floatTowardZero(w2_[u] * scale_) : 0.0F;
+    periodf_[u] = period[u] < kInf ? kTwoPiF : kInfF;
+    shiftf_[u] = period[u] < kInf ? kTwoPiF : 0.0F;
+  }
 }
 
 void KdTree::checkPoint(const Eigen::Ref<const Eigen::VectorXd>& q, const char* what, bool finite) const {
@@ -217,11 +295,15 @@ void KdTree::checkPoint(const Eigen::Ref<const Eigen::VectorXd>& q, const char* 
 
 void KdTree::reserve(std::size_t capacity) {
   // Every leaf holds >= kLeafCapacity / 2 points (splits and rebuilds cut at the median), so a tree of n points
-  // has at most max(1, 2n / kLeafCapacity) leaves and one fewer internal nodes.
+  // has at most max(1, 2n / kLeafCapacity) leaves; nodes come in sibling pairs (the root in a pair of its own).
   const std::size_t leaves = std::max<std::size_t>(1, 2 * capacity / kLeafCapacity + 1);
+  const std::size_t pairs = leaves + 1;
   points_.reserve(capacity * static_cast<std::size_t>(dim_));
-  nodes_.reserve(2 * leaves);
-  free_nodes_.reserve(2 * leaves);
+  normalised_.reserve(capacity * static_cast<std::size_t>(dim_));
+  pointsf_.reserve(capacity);
+  nodes_.reserve(2 * pairs);
+  boxes_.reserve(2 * pairs);
+  free_pairs_.reserve(pairs);
   blocks_.reserve(leaves);
   free_blocks_.reserve(leaves);
   scratch_.reserve(capacity);
@@ -229,11 +311,16 @@ void KdTree::reserve(std::size_t capacity) {
 
 void KdTree::clear() {
   points_.clear();
+  normalised_.clear();
+  pointsf_.clear();
   nodes_.clear();
-  free_nodes_.clear();
+  boxes_.clear();
+  free_pairs_.clear();
   blocks_.clear();
   free_blocks_.clear();
   scratch_.clear();
+  coord_max_.fill(0.0);
+  float_ok_ = weights_ok_;
   root_ = kNone;
   size_ = 0;
   rebuilds_ = 0;
@@ -241,15 +328,40 @@ void KdTree::clear() {
 
 void KdTree::normalise(const double* x, double* out) const { normaliseWith(metric_, x, out); }
 
-std::uint32_t KdTree::allocNode() {
-  if (!free_nodes_.empty()) {
-    const std::uint32_t id = free_nodes_.back();
-    free_nodes_.pop_back();
+void KdTree::prepareQuery(const double* qn, FloatQuery& fq) const {
+  fq.usable = float_ok_;
+  for (int j = 0; j < kMaxDof; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    if (j >= dim_) {
+      fq.q[u] = 0.0F;
+      fq.slack[u] = 0.0F;
+      continue;
+    }
+    const double a = std::abs(qn[j]);
+    if (!(a <= kFloatRange)) fq.usable = false;  // also NaN
+    fq.q[u] = static_cast<float>(qn[j]);
+    fq.slack[u] = static_cast<float>(kSlack * std::max({1.0, a, coord_max_[u]}));
+  }
+}
+
+float KdTree::threshold(double worst, const FloatQuery& fq) const {
+  if (!fq.usable) return kInfF;
+  return floatUp(worst * scale_ * (1.0 + kThresholdRel) + kThresholdAbs);
+}
+
+std::uint32_t KdTree::allocPair() {
+  if (!free_pairs_.empty()) {
+    const std::uint32_t id = free_pairs_.back();
+    free_pairs_.pop_back();
     nodes_[id] = Node{};
+    nodes_[id + 1] = Node{};
     return id;
   }
   nodes_.emplace_back();
-  return static_cast<std::uint32_t>(nodes_.size() - 1);
+  nodes_.emplace_back();
+  boxes_.emplace_back();
+  boxes_.emplace_back();
+  return static_cast<std::uint32_t>(nodes_.size() - 2);
 }
 
 std::uint32_t KdTree::allocBlock() {
@@ -259,24 +371,88 @@ std::uint32_t KdTree::allocBlock() {
     return id;
   }
   blocks_.emplace_back();
-  blocks_.back().coords.fill(0.0);
+  blocks_.back().coords.fill(0.0F);
   return static_cast<std::uint32_t>(blocks_.size() - 1);
 }
 
-void KdTree::setLeafBox(Node& node, const LeafBlock& block) const {
-  node.lo.fill(0.0);
-  node.hi.fill(0.0);
-  for (int j = 0; j < dim_; ++j) {
-    const double* c = block.coords.data() + static_cast<std::size_t>(j) * kLeafCapacity;
-    double lo = kInf;
-    double hi = -kInf;
-    for (std::uint32_t s = 0; s < node.count; ++s) {
-      lo = std::min(lo, c[s]);
-      hi = std::max(hi, c[s]);
-    }
-    node.lo[static_cast<std::size_t>(j)] = lo;
-    node.hi[static_cast<std::size_t>(j)] = hi;
+void KdTree::writeSlot(LeafBlock& block, int slot, std::uint32_t index) const {
+  const float* x = pointsf_[index].data();
+  for (int j = 0; j < kMaxDof; ++j) {
+    block.coords[static_cast<std::size_t>(j) * kLeafCapacity + static_cast<std::size_t>(slot)] = x[j];
   }
+  block.index[static_cast<std::size_t>(slot)] = index;
+}
+
+void KdTree::boxOfRange(std::uint32_t node, const std::uint32_t* idx, std::size_t count) {
+  // Frame 0 over all lanes in vector form; frame 1 only on the wrapped dimensions (plain lanes: the same).
+  std::array<int, kMaxDof> wrapped;
+  int nw = 0;
+  for (int j = 0; j < dim_; ++j) {
+    if (shiftf_[static_cast<std::size_t>(j)] != 0.0F) wrapped[static_cast<std::size_t>(nw++)] = j;
+  }
+  Dims lo0 = Dims::Constant(kInfF);
+  Dims hi0 = Dims::Constant(-kInfF);
+  FloatPoint lo1;
+  FloatPoint hi1;
+  lo1.fill(kInfF);
+  hi1.fill(-kInfF);
+  for (std::size_t i = 0; i < count; ++i) {
+    const FloatPoint& p = pointsf_[idx[i]];
+    const Eigen::Map<const Dims> x(p.data());
+    lo0 = lo0.min(x);
+    hi0 = hi0.max(x);
+    for (int k = 0; k < nw; ++k) {
+      const auto u = static_cast<std::size_t>(wrapped[static_cast<std::size_t>(k)]);
+      const float x1 = p[u] < 0.0F ? p[u] + kTwoPiF : p[u];
+      lo1[u] = std::min(lo1[u], x1);
+      hi1[u] = std::max(hi1[u], x1);
+    }
+  }
+  Box& box = boxes_[node];
+  Eigen::Map<Dims>(box.lo.data()) = lo0;
+  Eigen::Map<Dims>(box.hi.data()) = hi0;
+  std::uint16_t frames = 0;
+  for (int k = 0; k < nw; ++k) {
+    const auto u = static_cast<std::size_t>(wrapped[static_cast<std::size_t>(k)]);
+    if (hi1[u] - lo1[u] < box.hi[u] - box.lo[u]) {  // ties: frame 0
+      box.lo[u] = lo1[u];
+      box.hi[u] = hi1[u];
+      frames = static_cast<std::uint16_t>(frames | (1U << u));
+    }
+  }
+  nodes_[node].frames = frames;
+}
+
+void KdTree::setLeafBox(std::uint32_t node) {
+  const LeafBlock& block = blocks_[nodes_[node].block];
+  boxOfRange(node, block.index.data(), nodes_[node].count);
+}
+
+double KdTree::splitKey(std::uint32_t node, double x) const {
+  // Routing only: correctness never depends on it. Wrapped dimensions: the coordinate in the node's frame.
+  const Node& n = nodes_[node];
+  return n.split_frame != 0 && x < 0.0 ? x + kTwoPi : x;
+}
+
+int KdTree::widestDimension(std::uint32_t node) const {
+  const Box& b = boxes_[node];
+  int dim = 0;
+  double spread = -1.0;
+  for (int j = 0; j < dim_; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    const double s = metric_.weight(j) * (static_cast<double>(b.hi[u]) - static_cast<double>(b.lo[u]));
+    if (s > spread) {
+      spread = s;
+      dim = j;
+    }
+  }
+  return dim;
+}
+
+void KdTree::setSplit(std::uint32_t node, int dim) {
+  Node& n = nodes_[node];
+  n.split_dim = static_cast<std::uint8_t>(dim);
+  n.split_frame = static_cast<std::uint8_t>((n.frames >> static_cast<unsigned>(dim)) & 1U);
 }
 
 std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
@@ -287,13 +463,22 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
   ++size_;
   std::array<double, kMaxDof> xn;
   normalise(q.data(), xn.data());
+  normalised_.insert(normalised_.end(), xn.data(), xn.data() + dim_);
+  FloatPoint& xf = pointsf_.emplace_back();
+  for (int j = 0; j < kMaxDof; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    xf[u] = static_cast<float>(xn[u]);
+    const double a = std::abs(xn[u]);
+    coord_max_[u] = std::max(coord_max_[u], a);
+    if (!(a <= kFloatRange)) float_ok_ = false;
+  }
+  const Eigen::Map<const Dims> x0(xf.data());
 
   if (root_ == kNone) {
-    root_ = allocNode();
-    Node& root = nodes_[root_];
-    root.block = allocBlock();
-    root.lo = xn;
-    root.hi = xn;
+    root_ = allocPair();
+    nodes_[root_].block = allocBlock();
+    boxes_[root_].lo = xf;
+    boxes_[root_].hi = xf;
   }
 
   std::array<std::uint32_t, kMaxDepth> path;
@@ -301,42 +486,48 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
   std::uint32_t id = root_;
   for (;;) {
     Node& n = nodes_[id];
-    for (int j = 0; j < dim_; ++j) {
-      const auto u = static_cast<std::size_t>(j);
-      n.lo[u] = std::min(n.lo[u], xn[u]);
-      n.hi[u] = std::max(n.hi[u], xn[u]);
+    Eigen::Map<Dims> lo(boxes_[id].lo.data());
+    Eigen::Map<Dims> hi(boxes_[id].hi.data());
+    if (n.frames == 0) {
+      lo = lo.min(x0);
+      hi = hi.max(x0);
+    } else {
+      FloatPoint xs = xf;  // the point in this node's frames
+      for (unsigned f = n.frames; f != 0; f &= f - 1) {
+        const auto u = static_cast<std::size_t>(std::countr_zero(f));
+        if (xs[u] < 0.0F) xs[u] += kTwoPiF;
+      }
+      const Eigen::Map<const Dims> x(xs.data());
+      lo = lo.min(x);
+      hi = hi.max(x);
     }
     ++n.count;
-    if (n.left == kNone) break;
+    if (n.children == kNone) break;
     require(depth < kMaxDepth, "depth bound exceeded on insert");
     path[static_cast<std::size_t>(depth++)] = id;
-    const double x = xn[static_cast<std::size_t>(n.split_dim)];
-    if (x < n.split_value) {
-      id = n.left;
-    } else if (x > n.split_value) {
-      id = n.right;
+    const double key = splitKey(id, xn[n.split_dim]);
+    const std::uint32_t l = n.children;
+    if (key < n.split_value) {
+      id = l;
+    } else if (key > n.split_value) {
+      id = l + 1;
     } else {
-      id = nodes_[n.left].count <= nodes_[n.right].count ? n.left : n.right;
+      id = nodes_[l].count <= nodes_[l + 1].count ? l : l + 1;
     }
   }
 
   Node& leaf = nodes_[id];
   if (leaf.count <= static_cast<std::uint32_t>(kLeafCapacity)) {
-    LeafBlock& b = blocks_[leaf.block];
-    const std::uint32_t slot = leaf.count - 1;
-    for (int j = 0; j < kMaxDof; ++j) {
-      b.coords[static_cast<std::size_t>(j) * kLeafCapacity + slot] = xn[static_cast<std::size_t>(j)];
-    }
-    b.index[slot] = index;
+    writeSlot(blocks_[leaf.block], static_cast<int>(leaf.count - 1), index);
   } else {
-    splitLeaf(id, index, xn.data());
+    splitLeaf(id, index);
   }
 
   // Scapegoat rule: rebuild the highest subtree on the path whose larger child is too heavy.
   for (int i = 0; i < depth; ++i) {
     const Node& n = nodes_[path[static_cast<std::size_t>(i)]];
     if (n.count < kMinBalancedSize) break;  // counts only decrease down the path
-    const std::uint32_t heavier = std::max(nodes_[n.left].count, nodes_[n.right].count);
+    const std::uint32_t heavier = std::max(nodes_[n.children].count, nodes_[n.children + 1].count);
     if (static_cast<double>(heavier) > kBalance * static_cast<double>(n.count)) {
       rebuild(path[static_cast<std::size_t>(i)]);
       break;
@@ -345,38 +536,23 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
   return index;
 }
 
-void KdTree::splitLeaf(std::uint32_t node, std::uint32_t index, const double* xn) {
+void KdTree::splitLeaf(std::uint32_t node, std::uint32_t index) {
   constexpr int kTotal = kLeafCapacity + 1;
-  // Gather the full leaf plus the new point (rows: dimension, columns: slot).
-  std::array<std::array<double, kTotal>, kMaxDof> c;
+  // The full leaf plus the new point: indices and (double, normalised) split keys.
   std::array<std::uint32_t, kTotal> idx;
   {
     const LeafBlock& b = blocks_[nodes_[node].block];
-    for (int j = 0; j < kMaxDof; ++j) {
-      for (int s = 0; s < kLeafCapacity; ++s) {
-        c[static_cast<std::size_t>(j)][static_cast<std::size_t>(s)] =
-            b.coords[static_cast<std::size_t>(j) * kLeafCapacity + static_cast<std::size_t>(s)];
-      }
-      c[static_cast<std::size_t>(j)][kLeafCapacity] = xn[j];
-    }
     for (int s = 0; s < kLeafCapacity; ++s) idx[static_cast<std::size_t>(s)] = b.index[static_cast<std::size_t>(s)];
     idx[kLeafCapacity] = index;
   }
   // Dimension of largest weighted spread (the node box already includes the new point).
-  int dim = 0;
-  double spread = -1.0;
-  for (int j = 0; j < dim_; ++j) {
-    const auto u = static_cast<std::size_t>(j);
-    const double s = metric_.weight(j) * (nodes_[node].hi[u] - nodes_[node].lo[u]);
-    if (s > spread) {
-      spread = s;
-      dim = j;
-    }
-  }
-  // Rank split: sort slots by that coordinate (insertion sort, 17 elements), lower half left.
+  const int dim = widestDimension(node);
+  setSplit(node, dim);
+  std::array<double, kTotal> key;
+  for (int s = 0; s < kTotal; ++s) key[static_cast<std::size_t>(s)] = splitKey(node, normalisedPoint(idx[static_cast<std::size_t>(s)])[dim]);
+  // Rank split: sort slots by that coordinate (insertion sort), lower half left.
   std::array<int, kTotal> order;
   for (int s = 0; s < kTotal; ++s) order[static_cast<std::size_t>(s)] = s;
-  const auto& key = c[static_cast<std::size_t>(dim)];
   for (int a = 1; a < kTotal; ++a) {
     const int v = order[static_cast<std::size_t>(a)];
     int b = a - 1;
@@ -388,127 +564,86 @@ void KdTree::splitLeaf(std::uint32_t node, std::uint32_t index, const double* xn
   }
   constexpr int kLeft = kTotal / 2;
 
-  const std::uint32_t left = allocNode();
-  const std::uint32_t right = allocNode();
-  const std::uint32_t left_block = nodes_[node].block;  // reused: its content is gathered above
+  const std::uint32_t left = allocPair();
+  const std::uint32_t left_block = nodes_[node].block;  // reused: its indices are gathered above
   const std::uint32_t right_block = allocBlock();
   auto fill = [&](std::uint32_t child, std::uint32_t block, int from, int to) {
     LeafBlock& b = blocks_[block];
-    for (int s = from; s < to; ++s) {
-      const auto src = static_cast<std::size_t>(order[static_cast<std::size_t>(s)]);
-      const auto dst = static_cast<std::size_t>(s - from);
-      for (int j = 0; j < kMaxDof; ++j) b.coords[static_cast<std::size_t>(j) * kLeafCapacity + dst] = c[static_cast<std::size_t>(j)][src];
-      b.index[dst] = idx[src];
-    }
+    for (int s = from; s < to; ++s) writeSlot(b, s - from, idx[static_cast<std::size_t>(order[static_cast<std::size_t>(s)])]);
     Node& n = nodes_[child];
     n.block = block;
     n.count = static_cast<std::uint32_t>(to - from);
-    setLeafBox(n, b);
+    setLeafBox(child);
   };
   fill(left, left_block, 0, kLeft);
-  fill(right, right_block, kLeft, kTotal);
+  fill(left + 1, right_block, kLeft, kTotal);
   Node& n = nodes_[node];
   n.block = kNone;
-  n.left = left;
-  n.right = right;
-  n.split_dim = dim;
+  n.children = left;
   n.split_value = key[static_cast<std::size_t>(order[kLeft])];
 }
 
-void KdTree::collect(std::uint32_t node, bool keep_root, std::uint32_t root) {
-  Node& n = nodes_[node];
-  if (n.left == kNone) {
+void KdTree::collect(std::uint32_t node) {
+  const Node& n = nodes_[node];
+  if (n.children == kNone) {
     const LeafBlock& b = blocks_[n.block];
     for (std::uint32_t s = 0; s < n.count; ++s) scratch_.push_back(b.index[s]);
     free_blocks_.push_back(n.block);
   } else {
-    const std::uint32_t l = n.left;
-    const std::uint32_t r = n.right;
-    collect(l, keep_root, root);
-    collect(r, keep_root, root);
+    const std::uint32_t l = n.children;
+    collect(l);
+    collect(l + 1);
+    free_pairs_.push_back(l);
   }
-  if (!(keep_root && node == root)) free_nodes_.push_back(node);
 }
 
 void KdTree::rebuild(std::uint32_t node) {
   ++rebuilds_;
   scratch_.clear();
-  collect(node, true, node);
+  collect(node);
   const std::size_t n = scratch_.size();
   build(node, 0, n);
 }
 
 void KdTree::build(std::uint32_t node, std::size_t begin, std::size_t end) {
   const std::size_t m = end - begin;
-  // Tight box of the range.
-  std::array<double, kMaxDof> lo;
-  std::array<double, kMaxDof> hi;
-  lo.fill(kInf);
-  hi.fill(-kInf);
-  std::array<double, kMaxDof> xn;
-  for (std::size_t i = begin; i < end; ++i) {
-    normalise(points_.data() + static_cast<std::size_t>(scratch_[i]) * static_cast<std::size_t>(dim_), xn.data());
-    for (int j = 0; j < dim_; ++j) {
-      const auto u = static_cast<std::size_t>(j);
-      lo[u] = std::min(lo[u], xn[u]);
-      hi[u] = std::max(hi[u], xn[u]);
-    }
-  }
-  for (int j = dim_; j < kMaxDof; ++j) lo[static_cast<std::size_t>(j)] = hi[static_cast<std::size_t>(j)] = 0.0;
-
+  Node& n0 = nodes_[node];
+  n0.count = static_cast<std::uint32_t>(m);
   if (m <= static_cast<std::size_t>(kLeafCapacity)) {
     const std::uint32_t block = allocBlock();
     LeafBlock& b = blocks_[block];
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::size_t s = i - begin;
-      normalise(points_.data() + static_cast<std::size_t>(scratch_[i]) * static_cast<std::size_t>(dim_), xn.data());
-      for (int j = 0; j < kMaxDof; ++j) b.coords[static_cast<std::size_t>(j) * kLeafCapacity + s] = xn[static_cast<std::size_t>(j)];
-      b.index[s] = scratch_[i];
-    }
+    for (std::size_t i = begin; i < end; ++i) writeSlot(b, static_cast<int>(i - begin), scratch_[i]);
     Node& n = nodes_[node];
-    n.lo = lo;
-    n.hi = hi;
-    n.left = n.right = kNone;
+    n.children = kNone;
     n.block = block;
-    n.count = static_cast<std::uint32_t>(m);
+    setLeafBox(node);
     return;
   }
-
-  int dim = 0;
-  double spread = -1.0;
-  for (int j = 0; j < dim_; ++j) {
-    const auto u = static_cast<std::size_t>(j);
-    const double s = metric_.weight(j) * (hi[u] - lo[u]);
-    if (s > spread) {
-      spread = s;
-      dim = j;
-    }
-  }
+  boxOfRange(node, scratch_.data() + begin, m);
+  const int dim = widestDimension(node);
+  setSplit(node, dim);
   const std::size_t mid = begin + m / 2;
-  auto coord = [&](std::uint32_t i) {
-    const double x = points_[static_cast<std::size_t>(i) * static_cast<std::size_t>(dim_) + static_cast<std::size_t>(dim)];
-    return metric_.wraps(dim) ? wrapAngle(x) : x;
+  const bool frame1 = nodes_[node].split_frame != 0;
+  const double* base = normalised_.data() + dim;
+  const auto stride = static_cast<std::size_t>(dim_);
+  auto coord = [base, stride, frame1](std::uint32_t i) {
+    const double x = base[static_cast<std::size_t>(i) * stride];
+    return frame1 && x < 0.0 ? x + kTwoPi : x;
   };
   const auto first = scratch_.begin() + static_cast<std::ptrdiff_t>(begin);
   std::nth_element(first, scratch_.begin() + static_cast<std::ptrdiff_t>(mid),
                    scratch_.begin() + static_cast<std::ptrdiff_t>(end),
                    [&](std::uint32_t a, std::uint32_t b) { return coord(a) < coord(b); });
   const double split = coord(scratch_[mid]);
-  const std::uint32_t left = allocNode();
-  const std::uint32_t right = allocNode();
+  const std::uint32_t left = allocPair();
   {
     Node& n = nodes_[node];
-    n.lo = lo;
-    n.hi = hi;
-    n.left = left;
-    n.right = right;
+    n.children = left;
     n.block = kNone;
-    n.count = static_cast<std::uint32_t>(m);
-    n.split_dim = dim;
     n.split_value = split;
   }
   build(left, begin, mid);
-  build(right, mid, end);
+  build(left + 1, mid, end);
 }
 
 int KdTree::depth() const {
@@ -521,72 +656,121 @@ int KdTree::depth() const {
     const auto [id, d] = stack[--sp];
     deepest = std::max(deepest, d);
     const Node& n = nodes_[id];
-    if (n.left != kNone) {
+    if (n.children != kNone) {
       require(sp + 2 <= stack.size(), "depth bound exceeded");
-      stack[sp++] = {n.left, d + 1};
-      stack[sp++] = {n.right, d + 1};
+      stack[sp++] = {n.children, d + 1};
+      stack[sp++] = {n.children + 1, d + 1};
     }
   }
   return deepest;
 }
 
-double KdTree::boxBound(const Node& node, const double* qn) const {
-  // Fixed size kMaxDof (padding contributes 0) so Eigen emits unrolled packet code.
-  using Dims = Eigen::Array<double, kMaxDof, 1>;
-  const Eigen::Map<const Dims> lo(node.lo.data());
-  const Eigen::Map<const Dims> hi(node.hi.data());
-  const Eigen::Map<const Dims> q(qn);
-  const Dims gap = (lo - q).max(q - hi).max(0.0);
-  // Wrapped dimension: going the other way round the circle costs period - width - gap (>= 0 since the box and
-  // q lie in [-π, π]); on plain dimensions period is +inf and the min is a no-op.
-  const Dims circular = gap.min(Eigen::Map<const Dims>(period_.data()) - (hi - lo) - gap);
-  return (Eigen::Map<const Dims>(w2_.data()) * circular.square()).sum();
+float KdTree::boxBound(const Box& box, const FloatQuery& fq) const {
+  // Fixed size kMaxDof (padding contributes 0) so Eigen emits unrolled packet code. Wrapped dimension: the
+  // circular distance min(gap, 2π - (hi - lo) - gap) to the interval, valid for any frame (see above; a negative
+  // value, q inside the interval shifted by 2π, is clamped to 0); plain: the period is +inf and the min is a no-op.
+  const Eigen::Map<const Dims> lo(box.lo.data());
+  const Eigen::Map<const Dims> hi(box.hi.data());
+  const Eigen::Map<const Dims> q(fq.q.data());
+  const Dims gap = (lo - q).max(q - hi).max(0.0F);
+  const Dims circular = gap.min(Eigen::Map<const Dims>(periodf_.data()) - (hi - lo) - gap);
+  const Dims safe = (circular - Eigen::Map<const Dims>(fq.slack.data())).max(0.0F);
+  return (Eigen::Map<const Dims>(w2f_.data()) * safe.square()).sum();
 }
 
-bool KdTree::leafDistances(const LeafBlock& block, const double* qn, double worst, double* d2) const {
-  return blockDistances(block.coords.data(), qn, w2_.data(), period_.data(), dim_, worst, d2);
+bool KdTree::leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr, float* lb) const {
+  using Lanes = Eigen::Array<float, kLeafCapacity, 1>;  // fixed size: Eigen emits unrolled packet code
+  Eigen::Map<Lanes> out(lb);
+  Lanes acc = Lanes::Zero();
+  auto accumulate = [&](int from, int to) {
+    for (int j = from; j < to; ++j) {
+      const auto u = static_cast<std::size_t>(j);
+      const Eigen::Map<const Lanes> c(block.coords.data() + u * kLeafCapacity);
+      Lanes d = (c - fq.q[u]).abs();
+      if (periodf_[u] < kInfF) d = d.min(periodf_[u] - d);
+      acc += w2f_[u] * (d - fq.slack[u]).max(0.0F).square();
+    }
+  };
+  const int half = dim_ / 2;
+  accumulate(0, half);
+  if (acc.minCoeff() > thr) return false;
+  accumulate(half, dim_);
+  out = acc;
+  return true;
+}
+
+double KdTree::exactSquaredDistance(std::uint32_t index, const double* qn) const {
+  // Same operations in the same order as blockDistances (LinearScan), so the result is bit-identical.
+  const double* x = normalisedPoint(index);
+  double sum = 0.0;
+  for (int j = 0; j < dim_; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    if (metric_.wraps(j)) {
+      const double d = std::abs(x[j] - qn[j]);
+      const double m = std::min(d, kTwoPi - d);
+      sum += w2_[u] * (m * m);
+    } else {
+      const double d = x[j] - qn[j];
+      sum += w2_[u] * (d * d);
+    }
+  }
+  return sum;
 }
 
 template <class ResultSet>
 void KdTree::search(const double* qn, ResultSet& results) const {
   if (root_ == kNone) return;
+  FloatQuery fq;
+  prepareQuery(qn, fq);
+  float thr = threshold(results.worst(), fq);
   struct Pending {
     std::uint32_t node;
-    double bound;
+    float bound;
   };
   std::array<Pending, kMaxDepth + 1> stack;
   std::size_t sp = 0;
   std::uint32_t id = root_;
   for (;;) {
-    const Node* n = &nodes_[id];
-    while (n != nullptr && n->left != kNone) {
-      const double bl = boxBound(nodes_[n->left], qn);
-      const double br = boxBound(nodes_[n->right], qn);
+    bool reached = true;  // false: the descent was pruned before a leaf
+    while (nodes_[id].children != kNone) {
+      const Node& n = nodes_[id];
+      const std::uint32_t l = n.children;
+      const float bl = fq.usable ? boxBound(boxes_[l], fq) : 0.0F;
+      const float br = fq.usable ? boxBound(boxes_[l + 1], fq) : 0.0F;
       // Equal bounds (typically both 0: q inside both boxes): the split plane decides.
-      const bool left_first = bl < br || (bl == br && qn[n->split_dim] < n->split_value);
-      const std::uint32_t near = left_first ? n->left : n->right;
-      const std::uint32_t far = left_first ? n->right : n->left;
-      const double b_near = left_first ? bl : br;
-      const double b_far = left_first ? br : bl;
-      if (b_far < results.worst()) {
+      const bool left_first = bl < br || (bl == br && splitKey(id, qn[n.split_dim]) < n.split_value);
+      const float b_near = left_first ? bl : br;
+      const float b_far = left_first ? br : bl;
+      if (!(b_far > thr)) {
         require(sp < stack.size(), "depth bound exceeded on query");
-        stack[sp++] = {far, b_far};
+        stack[sp++] = {left_first ? l + 1 : l, b_far};
       }
-      n = b_near < results.worst() ? &nodes_[near] : nullptr;
+      if (b_near > thr) {
+        reached = false;
+        break;
+      }
+      id = left_first ? l : l + 1;
     }
-    if (n != nullptr) {
+    if (reached) {
+      const Node* n = &nodes_[id];
       const LeafBlock& b = blocks_[n->block];
-      std::array<double, kLeafCapacity> d2;
-      if (leafDistances(b, qn, results.worst(), d2.data())) {
+      std::array<float, kLeafCapacity> lb;
+      if (!fq.usable || leafBounds(b, fq, thr, lb.data())) {
         for (std::uint32_t s = 0; s < n->count; ++s) {
-          if (d2[s] < results.worst()) results.add(b.index[s], d2[s]);
+          if (fq.usable && lb[s] > thr) continue;
+          const std::uint32_t i = b.index[s];
+          const double d2 = exactSquaredDistance(i, qn);
+          if (d2 <= results.worst() && d2 < kInf) {
+            results.offer(i, d2);
+            thr = threshold(results.worst(), fq);
+          }
         }
       }
     }
     bool more = false;
     while (sp > 0) {
       const Pending p = stack[--sp];
-      if (p.bound < results.worst()) {
+      if (!(p.bound > thr)) {
         id = p.node;
         more = true;
         break;
@@ -598,10 +782,10 @@ void KdTree::search(const double* qn, ResultSet& results) const {
 
 Neighbor KdTree::nearest(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   checkPoint(q, "nearest", false);
-  QueryPoint qn;
-  normalise(q.data(), qn.q.data());
+  std::array<double, kMaxDof> qn;
+  normalise(q.data(), qn.data());
   NearestSet set;
-  search(qn.q.data(), set);
+  search(qn.data(), set);
   return {set.index, std::sqrt(set.best)};
 }
 
@@ -611,20 +795,20 @@ void KdTree::kNearest(const Eigen::Ref<const Eigen::VectorXd>& q, int k, std::ve
   const std::size_t kk = std::min<std::size_t>(k < 0 ? 0 : static_cast<std::size_t>(k), size_);
   if (kk == 0) return;
   out.reserve(kk);
-  QueryPoint qn;
-  normalise(q.data(), qn.q.data());
+  std::array<double, kMaxDof> qn;
+  normalise(q.data(), qn.data());
   KNearestSet set{&out, kk};
-  search(qn.q.data(), set);
+  search(qn.data(), set);
   set.finish();
 }
 
 void KdTree::radius(const Eigen::Ref<const Eigen::VectorXd>& q, double r, std::vector<Neighbor>& out) const {
   checkPoint(q, "radius", false);
   out.clear();
-  QueryPoint qn;
-  normalise(q.data(), qn.q.data());
+  std::array<double, kMaxDof> qn;
+  normalise(q.data(), qn.data());
   RadiusSet set{&out, radiusBound(r)};
-  search(qn.q.data(), set);
+  search(qn.data(), set);
   set.finish();
 }
 

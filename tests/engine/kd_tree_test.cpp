@@ -99,12 +99,26 @@ std::vector<double> bruteDistances(const std::vector<Eigen::VectorXd>& pts, cons
   return d;
 }
 
+// The tree's answers must be exactly LinearScan's (same indices, same distance bits, ties by the lowest index), and
+// both must match a plain brute force written here (to rounding: the containers normalise wrapped coordinates).
+void requireSameNeighbors(const std::vector<Neighbor>& a, const std::vector<Neighbor>& b) {
+  REQUIRE(a.size() == b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    CAPTURE(i, a[i].index, b[i].index, a[i].distance, b[i].distance);
+    REQUIRE(a[i].index == b[i].index);
+    REQUIRE(a[i].distance == b[i].distance);
+  }
+}
+
 void checkAgainstBruteForce(const KdTree& tree, const LinearScan& scan, const std::vector<Eigen::VectorXd>& pts,
                             const Eigen::VectorXd& q, int k, double r, std::vector<Neighbor>& out) {
   const WeightedWrappedMetric& m = tree.metric();
   const std::vector<double> brute = bruteDistances(pts, m, q);
 
   const Neighbor nn = tree.nearest(q);
+  const Neighbor ls = scan.nearest(q);
+  REQUIRE(nn.index == ls.index);
+  REQUIRE(nn.distance == ls.distance);
   if (pts.empty()) {
     REQUIRE(nn.index == duet::kNoNeighbor);
     REQUIRE(std::isinf(nn.distance));
@@ -112,8 +126,6 @@ void checkAgainstBruteForce(const KdTree& tree, const LinearScan& scan, const st
     REQUIRE(nn.index < pts.size());
     REQUIRE(close(nn.distance, brute.front()));
     REQUIRE(close(m.distance(q, pts[nn.index]), nn.distance));
-    const Neighbor ls = scan.nearest(q);
-    REQUIRE(close(ls.distance, brute.front()));
   }
 
   const std::size_t expected = std::min<std::size_t>(static_cast<std::size_t>(k), pts.size());
@@ -128,17 +140,16 @@ void checkAgainstBruteForce(const KdTree& tree, const LinearScan& scan, const st
   for (const Neighbor& n : out) seen.push_back(n.index);
   std::sort(seen.begin(), seen.end());
   REQUIRE(std::adjacent_find(seen.begin(), seen.end()) == seen.end());  // no index reported twice
-
-  scan.kNearest(q, k, out);
-  REQUIRE(out.size() == expected);
-  for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(close(out[i].distance, brute[i]));
+  std::vector<Neighbor> reference;
+  scan.kNearest(q, k, reference);
+  requireSameNeighbors(out, reference);
 
   const auto within = static_cast<std::size_t>(std::upper_bound(brute.begin(), brute.end(), r) - brute.begin());
   tree.radius(q, r, out);
   REQUIRE(out.size() == within);
   for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(close(out[i].distance, brute[i]));
-  scan.radius(q, r, out);
-  REQUIRE(out.size() == within);
+  scan.radius(q, r, reference);
+  requireSameNeighbors(out, reference);
 }
 
 }  // namespace
@@ -227,8 +238,8 @@ TEST_CASE("the metric rejects bad dimensions, weights and wrap masks", "[engine]
   REQUIRE_THROWS_AS(WeightedWrappedMetric(w, 0), std::invalid_argument);
 }
 
-TEST_CASE("the k-d tree returns the same nearest, k-nearest and radius results as brute force across dimensions, "
-          "weights and wrapping under interleaved inserts and queries",
+TEST_CASE("the k-d tree returns exactly the linear scan's nearest, k-nearest and radius results, and those of brute "
+          "force, across dimensions, weights and wrapping under interleaved inserts and queries",
           "[engine][kd_tree]") {
   const bool weighted = GENERATE(false, true);
   const bool wrapped = GENERATE(false, true);
@@ -435,4 +446,128 @@ TEST_CASE("points of the wrong size or with non-finite coordinates are rejected"
   nan[3] = std::numeric_limits<double>::quiet_NaN();
   REQUIRE_THROWS_AS(tree.insert(nan), std::invalid_argument);
   REQUIRE(tree.empty());
+}
+
+TEST_CASE("distances closer than float resolution and exact ties are resolved exactly, ties by the lowest index",
+          "[engine][kd_tree]") {
+  // The tree prunes with float bounds; candidates are decided in double. Points whose distances to the query
+  // differ by far less than a float ulp (and exact ties, reached in any tree order) must still give the linear
+  // scan's answer bit for bit.
+  const std::uint64_t seed = GENERATE(5U, 6U, 7U);
+  CAPTURE(seed);
+  std::mt19937_64 rng(seed);
+  const WeightedWrappedMetric m = makeMetric({14, true, true}, rng);
+  KdTree tree(m);
+  LinearScan scan(m);
+  std::vector<Eigen::VectorXd> pts;
+  std::vector<Neighbor> out;
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  std::uniform_int_distribution<int> tiny(-3, 3);
+  std::vector<Eigen::VectorXd> centres;
+  for (int c = 0; c < 6; ++c) {
+    Eigen::VectorXd x(14);
+    for (int i = 0; i < 14; ++i) x[i] = u(rng);
+    centres.push_back(x);
+  }
+  auto add = [&](const Eigen::VectorXd& p) {
+    tree.insert(p);
+    scan.insert(p);
+    pts.push_back(p);
+  };
+  // Around each centre: shells of points at (almost) the same distance, differing by a few double ulps in one
+  // coordinate, mirrored pairs (exact ties) and exact duplicates, interleaved with unrelated points.
+  for (int round = 0; round < 40; ++round) {
+    for (const Eigen::VectorXd& c : centres) {
+      Eigen::VectorXd dir(14);
+      for (int i = 0; i < 14; ++i) dir[i] = u(rng) * 0.1;
+      Eigen::VectorXd p = c + dir;
+      const int j = static_cast<int>(rng() % 14);
+      p[j] += static_cast<double>(tiny(rng)) * 1e-15;
+      add(p);
+      add(c - dir);  // mirrored: the same distance to c up to rounding (often exactly)
+      if (round % 5 == 0) add(p);  // duplicate: an exact tie, the earlier index must win
+      Eigen::VectorXd x(14);
+      for (int i = 0; i < 14; ++i) x[i] = u(rng);
+      add(x);
+    }
+  }
+  for (int t = 0; t < 300; ++t) {
+    Eigen::VectorXd q = centres[rng() % centres.size()];
+    if (t % 3 == 1) q = pts[rng() % pts.size()];                            // a stored point (distance 0, ties)
+    if (t % 3 == 2) q[static_cast<int>(rng() % 14)] += 1e-9 * u(rng);  // nearly a centre
+    checkAgainstBruteForce(tree, scan, pts, q, 1 + static_cast<int>(rng() % 30), 0.15, out);
+  }
+}
+
+TEST_CASE("clusters straddling the wrap seam of wrapped dimensions are searched exactly", "[engine][kd_tree]") {
+  // Boxes on wrapped dimensions are arcs that may cross ±π; clusters centred on the seam, walks that cross it
+  // repeatedly and queries on either side must all agree with the linear scan.
+  const std::uint64_t seed = GENERATE(11U, 12U);
+  CAPTURE(seed);
+  std::mt19937_64 rng(seed);
+  for (const int dim : {6, 12, 14}) {
+    CAPTURE(dim);
+    const WeightedWrappedMetric m = makeMetric({dim, true, true}, rng);
+    KdTree tree(m);
+    LinearScan scan(m);
+    std::vector<Eigen::VectorXd> pts;
+    std::vector<Neighbor> out;
+    std::normal_distribution<double> near_seam(0.0, 0.3);
+    std::normal_distribution<double> step(0.0, 0.02);
+    std::uniform_real_distribution<double> u(-kPi, kPi);
+    Eigen::VectorXd walk(dim);
+    for (int i = 0; i < dim; ++i) walk[i] = kPi;
+    for (int n = 0; n < 3000; ++n) {
+      Eigen::VectorXd p(dim);
+      if (n % 3 == 0) {
+        for (int i = 0; i < dim; ++i) p[i] = kPi + near_seam(rng);  // straddles ±π (stored as given, > π too)
+      } else if (n % 3 == 1) {
+        for (int i = 0; i < dim; ++i) walk[i] += step(rng);  // a densified edge wandering across the seam
+        p = walk;
+      } else {
+        for (int i = 0; i < dim; ++i) p[i] = u(rng);
+      }
+      tree.insert(p);
+      scan.insert(p);
+      pts.push_back(p);
+      if (n % 60 == 0) {
+        for (int t = 0; t < 4; ++t) {
+          Eigen::VectorXd q(dim);
+          for (int i = 0; i < dim; ++i) q[i] = (t % 2 == 0 ? kPi : -kPi) + near_seam(rng) * 0.5;
+          checkAgainstBruteForce(tree, scan, pts, q, 1 + static_cast<int>(rng() % 12), 0.4, out);
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("extreme weights and huge coordinates, outside the float pass's range, still give exact results",
+          "[engine][kd_tree]") {
+  // Weights spanning 1e-30..1e30 (the float pass is scaled; tiny weights underflow to a zero bound) and plain
+  // coordinates beyond 1e18 (the float pass is switched off) must not change any answer.
+  std::mt19937_64 rng(23);
+  Eigen::VectorXd w(10);
+  w << 1e-30, 1.0, 1e30, 3.0, 1e-3, 1e15, 0.5, 1.0, 2.0, 1e-20;
+  const WeightedWrappedMetric m(w, duet::wrapMaskOf({0, 2, 7}));
+  for (const bool huge : {false, true}) {
+    CAPTURE(huge);
+    KdTree tree(m);
+    LinearScan scan(m);
+    PointSource source(10, rng);
+    std::vector<Eigen::VectorXd> pts;
+    std::vector<Neighbor> out;
+    for (int n = 0; n < 1500; ++n) {
+      Eigen::VectorXd p = source.next();
+      if (huge && n == 700) p[1] = 3e18;  // from here on the tree answers without float bounds
+      tree.insert(p);
+      scan.insert(p);
+      pts.push_back(p);
+      if (n % 50 == 0) {
+        Eigen::VectorXd q = source.next();
+        if (n % 100 == 0) q[3] = -2e19;  // a query outside the float range
+        checkAgainstBruteForce(tree, scan, pts, q, 1 + static_cast<int>(rng() % 10), 1.0, out);
+        checkAgainstBruteForce(tree, scan, pts, pts[rng() % pts.size()], 5, 1e-3, out);
+      }
+    }
+  }
 }

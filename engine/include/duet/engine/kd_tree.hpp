@@ -82,11 +82,15 @@ class LinearScan {
 
 /// Incremental k-d tree for exact nearest, k-nearest and radius queries under WeightedWrappedMetric.
 ///
-/// - Leaves hold up to kLeafCapacity points (a structure-of-arrays copy, so a leaf is scanned with vector code);
-///   a full leaf splits at the median of its dimension of largest weighted spread. Every node keeps the tight
-///   bounding box of its points; the lower bound on the distance to a box uses, on a wrapped dimension, the
-///   circular distance to the interval (coordinates of wrapped dimensions are normalised to (-π, π] inside the
-///   tree; the stored originals are untouched).
+/// - Leaves hold up to kLeafCapacity points (a structure-of-arrays float copy, so a leaf is scanned with vector
+///   code); a full leaf splits at the median of its dimension of largest weighted spread. Every node keeps the
+///   tight bounding box of its points (float); the lower bound on the distance to a box uses, on a wrapped
+///   dimension, the circular distance to the interval (coordinates of wrapped dimensions are normalised to
+///   (-π, π] inside the tree; the stored originals are untouched).
+/// - Two passes, exact answers: boxes and leaf points are first bounded from below in float, with a proven
+///   margin for every rounding error (docs/nearest_neighbor.md), and only points whose float bound does not
+///   exclude them get their exact double distance, computed from the stored originals exactly as LinearScan does.
+///   Results (indices and distances) are therefore bit-identical to LinearScan's.
 /// - Scapegoat balance: after an insertion the highest subtree whose larger child holds more than kBalance of its
 ///   points (subtrees of >= kMinBalancedSize points) is rebuilt by medians, so depth stays O(log n) for any
 ///   insertion order (a planner inserting along straight edges would otherwise grow chains).
@@ -97,7 +101,8 @@ class LinearScan {
 /// Thread-safety: const queries may run concurrently; insert/reserve/clear need exclusive access.
 class KdTree {
  public:
-  /// Points per leaf (8 and 32 measured no better at d = 14; docs/nearest_neighbor.md).
+  /// Points per leaf (a multiple of 4, the float lanes; 16 rather than 12 keeps insertion as cheap as the double tree,
+  /// docs/nearest_neighbor.md).
   static constexpr int kLeafCapacity = 16;
   /// Largest allowed fraction of a subtree's points in one child before that subtree is rebuilt.
   static constexpr double kBalance = 0.8;
@@ -131,58 +136,94 @@ class KdTree {
   /// Number of subtree rebuilds done by the balance rule since construction or clear().
   [[nodiscard]] std::size_t rebuildCount() const { return rebuilds_; }
 
-  /// The stored point nearest to q; {kNoNeighbor, +inf} if empty. Exact. No allocation.
+  /// The stored point nearest to q; {kNoNeighbor, +inf} if empty. Exact; ties: the lowest index wins (the same
+  /// index and distance, bit for bit, as LinearScan::nearest). No allocation.
   [[nodiscard]] Neighbor nearest(const Eigen::Ref<const Eigen::VectorXd>& q) const;
-  /// The min(k, size()) nearest points, ascending by distance, into `out` (cleared first; allocates only if
-  /// out.capacity() < k). Exact. k < 0 is treated as 0.
+  /// The min(k, size()) nearest points, ascending by (distance, index), into `out` (cleared first; allocates
+  /// only if out.capacity() < k). Exact; ties at the k-th distance keep the lowest indices (as LinearScan). k < 0
+  /// is treated as 0.
   void kNearest(const Eigen::Ref<const Eigen::VectorXd>& q, int k, std::vector<Neighbor>& out) const;
-  /// Every point with distance <= r, ascending by distance, into `out` (cleared first; allocates only if the
-  /// result outgrows out.capacity()). Exact.
+  /// Every point with distance <= r, ascending by (distance, index), into `out` (cleared first; allocates only if
+  /// the result outgrows out.capacity()). Exact.
   void radius(const Eigen::Ref<const Eigen::VectorXd>& q, double r, std::vector<Neighbor>& out) const;
 
  private:
   static constexpr std::uint32_t kNone = 0xFFFFFFFFU;
+  using FloatPoint = std::array<float, kMaxDof>;
 
+  // A node's box as queries see it: per dimension the interval [lo, hi] of the float images of its points'
+  // normalised coordinates, on a wrapped dimension in the node's frame (frame 0: x; frame 1: x + 2π for x < 0), so a
+  // cluster straddling ±π gets a short interval (queries use one formula for both frames). Entries >=
+  // dimension are 0. Kept apart from Node and allocated in sibling pairs, so a query reads both children's boxes
+  // from one contiguous 256-byte run.
+  struct alignas(64) Box {
+    FloatPoint lo;
+    FloatPoint hi;
+  };
   struct Node {
-    std::array<double, kMaxDof> lo;  // tight box of the normalised coordinates below this node
-    std::array<double, kMaxDof> hi;  // (entries >= dimension are 0)
-    double split_value = 0.0;        // insert routing: x < split -> left, x > split -> right, tie -> smaller
-    std::uint32_t left = kNone;      // kNone for a leaf
-    std::uint32_t right = kNone;
-    std::uint32_t block = kNone;  // leaf only: its LeafBlock
-    std::uint32_t count = 0;      // points in this subtree
-    int split_dim = 0;
+    double split_value = 0.0;        // insert routing: key < split -> left, key > split -> right, tie -> smaller
+    std::uint32_t children = kNone;  // the left child (the right one is children + 1); kNone for a leaf
+    std::uint32_t block = kNone;     // leaf only: its LeafBlock
+    std::uint32_t count = 0;         // points in this subtree
+    std::uint16_t frames = 0;        // bit j: wrapped dimension j of the box is in frame 1
+    std::uint8_t split_dim = 0;
+    std::uint8_t split_frame = 0;  // the split key is the coordinate in this frame
   };
   struct alignas(64) LeafBlock {
-    std::array<double, kMaxDof * kLeafCapacity> coords;  // SoA: coords[j * kLeafCapacity + slot], normalised
+    std::array<float, kMaxDof * kLeafCapacity> coords;  // SoA: coords[j * kLeafCapacity + slot], float, normalised
     std::array<std::uint32_t, kLeafCapacity> index;
   };
-  struct QueryPoint {
-    std::array<double, kMaxDof> q;  // normalised, zero-padded
+  // A query as the float pass sees it.
+  struct FloatQuery {
+    FloatPoint q;      // float of the normalised query, 0 beyond the dimension
+    FloatPoint slack;  // per dimension: bound on the rounding error of a float difference
+    bool usable = true;  // false: float bounds not trusted (huge values); all bounds are 0
   };
 
   void checkPoint(const Eigen::Ref<const Eigen::VectorXd>& q, const char* what, bool finite) const;
   void normalise(const double* x, double* out) const;
-  std::uint32_t allocNode();
+  void prepareQuery(const double* qn, FloatQuery& fq) const;
+  [[nodiscard]] float threshold(double worst, const FloatQuery& fq) const;
+  std::uint32_t allocPair();
   std::uint32_t allocBlock();
-  void splitLeaf(std::uint32_t node, std::uint32_t index, const double* xn);
+  void writeSlot(LeafBlock& block, int slot, std::uint32_t index) const;
+  void splitLeaf(std::uint32_t node, std::uint32_t index);
   void rebuild(std::uint32_t node);
-  void collect(std::uint32_t node, bool keep_root, std::uint32_t root);
+  void collect(std::uint32_t node);
   void build(std::uint32_t node, std::size_t begin, std::size_t end);
-  void setLeafBox(Node& node, const LeafBlock& block) const;
-  [[nodiscard]] double boxBound(const Node& node, const double* qn) const;
-  // Squared distances from qn to the 16 slots of `block` into d2; false (d2 unset) if none can be < worst.
-  bool leafDistances(const LeafBlock& block, const double* qn, double worst, double* d2) const;
+  void setLeafBox(std::uint32_t node);
+  // Box of the points idx[0..count) with the shorter frame per wrapped dimension.
+  void boxOfRange(std::uint32_t node, const std::uint32_t* idx, std::size_t count);
+  void setSplit(std::uint32_t node, int dim);
+  [[nodiscard]] double splitKey(std::uint32_t node, double x) const;
+  [[nodiscard]] int widestDimension(std::uint32_t node) const;
+  [[nodiscard]] float boxBound(const Box& box, const FloatQuery& fq) const;
+  // Float lower bounds of the squared distances (scaled by scale_) from the query to the slots of `block` into
+  // lb; false (lb unset) if none can be <= thr.
+  bool leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr, float* lb) const;
+  [[nodiscard]] double exactSquaredDistance(std::uint32_t index, const double* qn) const;
+  [[nodiscard]] const double* normalisedPoint(std::uint32_t index) const {
+    return normalised_.data() + static_cast<std::size_t>(index) * static_cast<std::size_t>(dim_);
+  }
   template <class ResultSet>
   void search(const double* qn, ResultSet& results) const;
 
   WeightedWrappedMetric metric_;
   int dim_;
   std::array<double, kMaxDof> w2_{};      // squared weights, 0 beyond dim_
-  std::array<double, kMaxDof> period_{};  // 2π on wrapped dimensions, +inf elsewhere
-  std::vector<double> points_;            // AoS originals, stride dim_, insertion order
+  FloatPoint w2f_{};                      // w2_ * scale_, rounded toward zero
+  FloatPoint periodf_{};                  // float 2π on wrapped dimensions, +inf elsewhere
+  FloatPoint shiftf_{};                   // float 2π on wrapped dimensions, 0 elsewhere (frame 1)
+  std::array<double, kMaxDof> coord_max_{};  // largest |normalised coordinate| inserted, per dimension
+  double scale_ = 1.0;      // power of two bringing the largest w_j² into [1, 2) for the float pass
+  bool weights_ok_ = true;  // every w_j² finite: the float pass can be scaled
+  bool float_ok_ = true;    // weights_ok_ and every inserted coordinate within the float pass's range
+  std::vector<double> points_;         // AoS originals, stride dim_, insertion order
+  std::vector<double> normalised_;     // the same, wrapped coordinates normalised to (-π, π] (exact re-checks)
+  std::vector<FloatPoint> pointsf_;    // float images of normalised_, zero-padded (splits and rebuilds)
   std::vector<Node> nodes_;
-  std::vector<std::uint32_t> free_nodes_;
+  std::vector<Box> boxes_;                 // parallel to nodes_
+  std::vector<std::uint32_t> free_pairs_;  // first ids of free sibling pairs
   std::vector<LeafBlock> blocks_;
   std::vector<std::uint32_t> free_blocks_;
   std::vector<std::uint32_t> scratch_;  // point indices of a subtree being rebuilt
