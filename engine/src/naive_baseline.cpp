@@ -183,8 +183,11 @@ BaselineResult NaiveBaselinePlanner::plan(const Endpoint& start, const Endpoint&
     return r;
   }
   ws_.ik = IkWorkspace(settings_.seed);
-  const EndpointSet s = makeEndpointSet(*sys_, start, settings_, ws_);
-  const EndpointSet g = makeEndpointSet(*sys_, goal, settings_, ws_);
+  // The paper's naive method: the IK's principal preimages only (no 2 pi joint representatives).
+  PlannerSettings endpoint_settings = settings_;
+  endpoint_settings.joint_representatives = false;
+  const EndpointSet s = makeEndpointSet(*sys_, start, endpoint_settings, ws_);
+  const EndpointSet g = makeEndpointSet(*sys_, goal, endpoint_settings, ws_);
   r.stats.time_endpoints = seconds(t0, Clock::now());
   const auto failed = [&](const EndpointSet& set, const Endpoint& e, bool is_start) {
     r.status = endpointFailure(set, e, is_start);

@@ -43,43 +43,6 @@ VectorX swapped(const BimanualSystem& from, const VectorX& q) {
 }
 }  // namespace
 
-std::vector<int> representativeJoints(const BimanualSystem& sys) {
-  std::vector<int> out;
-  const RobotModel* arms[2] = {&sys.leaderModel(), &sys.followerModel()};
-  int offset = 0;
-  for (const RobotModel* m : arms) {
-    const auto& joints = m->joints();
-    for (int i = m->dof() - 1; i >= 0; --i) {
-      const JointInfo& j = joints[static_cast<std::size_t>(i)];
-      if (j.type == JointType::kRevolute && j.upper - j.lower > 2.0 * M_PI + 1e-9) {
-        out.push_back(offset + i);
-        break;
-      }
-    }
-    offset += m->dof();
-  }
-  return out;
-}
-
-void addJointRepresentatives(const BimanualSystem& sys, const std::vector<int>& joints, std::vector<VectorX>& states) {
-  if (joints.empty() || joints.size() > 8) return;
-  const std::size_t n = states.size();
-  const unsigned subsets = 1U << joints.size();
-  for (std::size_t k = 0; k < n; ++k) {
-    for (unsigned mask = 1; mask < subsets; ++mask) {
-      VectorX q = states[k];
-      bool inside = true;
-      for (std::size_t b = 0; b < joints.size() && inside; ++b) {
-        if ((mask & (1U << b)) == 0) continue;
-        const int i = joints[b];
-        q[i] += q[i] > 0.0 ? -2.0 * M_PI : 2.0 * M_PI;
-        inside = q[i] >= sys.lower()[i] && q[i] <= sys.upper()[i];
-      }
-      if (inside) states.push_back(q);
-    }
-  }
-}
-
 std::vector<int> findDiscontinuities(const BimanualSystem& sys, const std::vector<VectorX>& path,
                                      const InterpolationSettings& s) {
   std::vector<int> out;
@@ -93,30 +56,8 @@ Pipeline::Pipeline(const Problem& problem, PipelineSettings settings)
     : problem_(problem),
       swapped_(makeRoleSwapped(*problem.system)),
       settings_(settings),
-      representative_joints_(representativeJoints(*problem.system)),
       ws_(problem.system->world(), settings.planner.seed),
       rng_(settings.planner.seed) {}
-
-PlanResult Pipeline::plan(RrtConnectPlanner& planner, const Endpoint& start, const Endpoint& goal) {
-  const bool extend = settings_.joint_representatives && !representative_joints_.empty() &&
-                      (start.kind == Endpoint::Kind::kPose || goal.kind == Endpoint::Kind::kPose);
-  if (!extend) return planner.plan(start, goal);
-  // The endpoint sets as the planner makes them (its IK workspace seeded alike), then the representatives.
-  const auto t0 = Clock::now();
-  const PlannerSettings& ps = planner.settings();
-  ws_.ik = IkWorkspace(ps.seed);
-  EndpointSet s = makeEndpointSet(*problem_.system, start, ps, ws_);
-  EndpointSet g = makeEndpointSet(*problem_.system, goal, ps, ws_);
-  // An endpoint without a valid state: the planner's own call reports it (status, message).
-  if (s.states.empty() || g.states.empty()) return planner.plan(start, goal);
-  if (start.kind == Endpoint::Kind::kPose) addJointRepresentatives(*problem_.system, representative_joints_, s.states);
-  if (goal.kind == Endpoint::Kind::kPose) addJointRepresentatives(*problem_.system, representative_joints_, g.states);
-  const double t_endpoints = since(t0);
-  PlanResult r = planner.plan(s.states, g.states);
-  r.stats.time_endpoints = t_endpoints;
-  r.stats.time_total += t_endpoints;
-  return r;
-}
 
 PipelineResult Pipeline::run(const Endpoint& start, const Endpoint& goal) {
   // A trajectory that fails the final check (a collision between the planner's check resolution and the
@@ -148,7 +89,7 @@ PipelineResult Pipeline::runOnce(const Endpoint& start, const Endpoint& goal, st
   ps.seed = seed;
   ps.time_limit = time_limit;
   RrtConnectPlanner planner(problem_.system, ps);
-  PlanResult plan = this->plan(planner, start, goal);
+  PlanResult plan = planner.plan(start, goal);
   const double t_plan = since(t0);
   if (plan.status != PlanStatus::kSolved) {
     PipelineResult r;

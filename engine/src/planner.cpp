@@ -121,6 +121,43 @@ std::string settingsProblem(const PlannerSettings& s) {
 }
 }  // namespace
 
+std::vector<int> representativeJoints(const BimanualSystem& sys) {
+  std::vector<int> out;
+  const RobotModel* arms[2] = {&sys.leaderModel(), &sys.followerModel()};
+  int offset = 0;
+  for (const RobotModel* m : arms) {
+    const auto& joints = m->joints();
+    for (int i = m->dof() - 1; i >= 0; --i) {
+      const JointInfo& j = joints[static_cast<std::size_t>(i)];
+      if (j.type == JointType::kRevolute && j.upper - j.lower > 2.0 * M_PI + 1e-9) {
+        out.push_back(offset + i);
+        break;
+      }
+    }
+    offset += m->dof();
+  }
+  return out;
+}
+
+void addJointRepresentatives(const BimanualSystem& sys, const std::vector<int>& joints, std::vector<VectorX>& states) {
+  if (joints.empty() || joints.size() > 8) return;
+  const std::size_t n = states.size();
+  const unsigned subsets = 1U << joints.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    for (unsigned mask = 1; mask < subsets; ++mask) {
+      VectorX q = states[k];
+      bool inside = true;
+      for (std::size_t b = 0; b < joints.size() && inside; ++b) {
+        if ((mask & (1U << b)) == 0) continue;
+        const int i = joints[b];
+        q[i] += q[i] > 0.0 ? -2.0 * M_PI : 2.0 * M_PI;
+        inside = q[i] >= sys.lower()[i] && q[i] <= sys.upper()[i];
+      }
+      if (inside) states.push_back(q);
+    }
+  }
+}
+
 EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const PlannerSettings& s, SystemWorkspace& ws) {
   EndpointSet out;
   const int nL = sys.leaderDof(), nF = sys.followerDof();
@@ -200,6 +237,7 @@ EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const 
       if (distinctFromAll(sys, out.states, q, s.preimage_distinct)) out.states.push_back(q);
     }
   }
+  if (s.joint_representatives) addJointRepresentatives(sys, representativeJoints(sys), out.states);
   if (out.states.empty()) {
     out.failure = StateStatus::kIkFailed;
     out.message = std::to_string(leader_solutions.size) + " leader preimages, none valid (follower IK failed " +

@@ -117,7 +117,7 @@ TEST_CASE("pose queries whose principal preimages are disconnected are solved th
     s.planner.max_nodes = 10000;
     s.shortcut_time_limit = std::numeric_limits<double>::infinity();
     // Without the representatives the trees cannot meet (their roots lie in different components).
-    s.joint_representatives = false;
+    s.planner.joint_representatives = false;
     {
       Pipeline pipe(p, s);
       const PipelineResult r = pipe.run(Endpoint::pose(hq.start), Endpoint::pose(hq.goal));
@@ -125,7 +125,7 @@ TEST_CASE("pose queries whose principal preimages are disconnected are solved th
       REQUIRE(r.status == PipelineStatus::kPlanningFailed);
       REQUIRE(r.plan.status == PlanStatus::kNodeLimit);
     }
-    s.joint_representatives = true;
+    s.planner.joint_representatives = true;
     Pipeline pipe(p, s);
     const PipelineResult r = pipe.run(Endpoint::pose(hq.start), Endpoint::pose(hq.goal));
     INFO(to_string(r.status) << ": " << r.message);

@@ -18,13 +18,6 @@ namespace duet {
 
 struct PipelineSettings {
   PlannerSettings planner;
-  /// Plan from pose endpoints with every 2 pi representative of each arm's tool-side long joint (the last
-  /// revolute joint whose range exceeds 2 pi, e.g. the UR5's wrist 3) within its limits, not only the IK's
-  /// principal one: up to 4x the preimages as roots. The representatives are the same physical
-  /// configuration, but on a closed chain with finite joint ranges they can lie in different connected
-  /// components of the valid manifold (docs/engine.md, "Joint representatives"). No effect on systems
-  /// without such joints (Gen3: continuous joints; iiwa: ranges below 2 pi) or on configuration endpoints.
-  bool joint_representatives = true;
   bool simplify = true;              ///< shortcutting on/off (the paper's ablation)
   /// Simplify by tightenPath (path_tightening.hpp: shortcuts, greedy reach, an elastic band of corners)
   /// instead of random shortcuts, within shortcut_time_limit. It spends its whole budget; on the iiwa shelves
@@ -108,15 +101,6 @@ struct PipelineResult {
   PipelineTimes times;
 };
 
-/// The joints (indices into full states of `sys`) whose 2 pi representatives PipelineSettings::joint_representatives
-/// adds: per arm, the last revolute joint whose range exceeds 2 pi; empty when neither arm has one.
-std::vector<int> representativeJoints(const BimanualSystem& sys);
-
-/// Appends to `states` their copies with any subset of `joints` shifted by 2 pi toward the other side of zero
-/// (x - 2 pi for x > 0, else x + 2 pi), each kept when the shifted joints stay within their limits. The copies
-/// are the same physical configurations (same validity); the original states keep their order at the front.
-void addJointRepresentatives(const BimanualSystem& sys, const std::vector<int>& joints, std::vector<VectorX>& states);
-
 /// Discontinuity detection: indices k such that the step path[k-1] -> path[k] breaks the continuity bound.
 std::vector<int> findDiscontinuities(const BimanualSystem& sys, const std::vector<VectorX>& path,
                                      const InterpolationSettings& s);
@@ -146,8 +130,6 @@ class Pipeline {
 
  private:
   [[nodiscard]] const BimanualSystem* dual() const;  // the second chart when the planner walks both
-  // The planner's run on the endpoints, their sets extended by joint representatives where that applies.
-  [[nodiscard]] PlanResult plan(RrtConnectPlanner& planner, const Endpoint& start, const Endpoint& goal);
   // The planner's interpolation in joint mode with its step divided by segment_check_subdivisions.
   [[nodiscard]] InterpolationSettings fineSettings() const;
   // True when every step first -> states[0] -> states[1] ... passes the fine segment check.
@@ -160,7 +142,6 @@ class Pipeline {
   Problem problem_;
   std::shared_ptr<const BimanualSystem> swapped_;  // the same problem with the other arm leading
   PipelineSettings settings_;
-  std::vector<int> representative_joints_;  // representativeJoints(*problem_.system)
   SystemWorkspace ws_;
   std::mt19937_64 rng_;
   ToppraWorkspace toppra_ws_;

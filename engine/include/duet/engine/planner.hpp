@@ -82,6 +82,13 @@ struct PlannerSettings {
   InterpolationSettings interpolation;
   int max_preimages = 64;                   ///< N valid start/goal states generated from a pose (UR5: 8 x 8 branches)
   double preimage_distinct = 0.1;           ///< rad (inf norm): preimages closer than this are one state
+  /// Root pose endpoints also at every 2 pi representative of each arm's tool-side long joint (the last
+  /// revolute joint whose range exceeds 2 pi, e.g. the UR5's wrist 3) within its limits, not only at the
+  /// IK's principal one: up to 4x the preimages (beyond max_preimages). The representatives are the same
+  /// physical configuration, but on a closed chain with finite joint ranges they can lie in different
+  /// connected components of the valid manifold (docs/engine.md, "Joint representatives"). No effect on
+  /// systems without such joints (Gen3: continuous joints; iiwa: ranges below 2 pi) or on configurations.
+  bool joint_representatives = true;
   const std::atomic<bool>* cancel = nullptr;  ///< set from another thread to stop
 };
 
@@ -128,6 +135,16 @@ struct EndpointSet {
   std::string message;
 };
 EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const PlannerSettings& s, SystemWorkspace& ws);
+
+/// The joints (indices into full states of `sys`) whose 2 pi representatives PlannerSettings::joint_representatives
+/// adds: per arm, the last revolute joint whose range exceeds 2 pi; empty when neither arm has one.
+std::vector<int> representativeJoints(const BimanualSystem& sys);
+
+/// Appends to `states` their copies with any subset of `joints` shifted by 2 pi toward the other side of zero
+/// (x - 2 pi for x > 0, else x + 2 pi), each kept when the shifted joints stay within their limits. The copies
+/// are the same physical configurations (same validity); the original states keep their order at the front.
+void addJointRepresentatives(const BimanualSystem& sys, const std::vector<int>& joints, std::vector<VectorX>& states);
+
 
 class RrtConnectPlanner {
  public:
