@@ -40,12 +40,12 @@ TEST_CASE("the step corrector gives the general corrector's answer whenever that
     int one_step = 0, one_step_solved = 0, over_budget = 0, far_failed = 0, far = 0;
     for (int trial = 0; trial < 600; ++trial) {
       REQUIRE(sys.randomValidState(rng, ws, q));
-      // Most trials: one interpolation step (0.02 rad per leader joint); every fourth: a 0.6 rad leap, which
+      // Most trials: one interpolation step (joint_step per leader joint); every fourth: a 0.6 rad leap, which
       // often leaves the follower's workspace.
       const bool leap = trial % 4 == 3;
       VectorX q_L = q.head(sys.leaderDof());
       for (int i = 0; i < q_L.size(); ++i)
-        q_L[i] += std::uniform_real_distribution<double>(-1.0, 1.0)(rng) * (leap ? 0.6 : 0.02);
+        q_L[i] += std::uniform_real_distribution<double>(-1.0, 1.0)(rng) * (leap ? 0.6 : InterpolationSettings{}.joint_step);
       const IkStatus general = sys.lift(q_L, q.tail(sys.followerDof()), ws, q_lift);
       const int general_evaluations = ws.ik.iterations;
       const IkStatus step = sys.liftStep(q_L, q.tail(sys.followerDof()), ws, q_step);
