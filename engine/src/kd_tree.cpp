@@ -241,7 +241,6 @@ constexpr double kSlack = 1e-4;          // per-dimension absolute slack, times 
 constexpr double kThresholdRel = 1e-5;   // relative margin of threshold()
 constexpr double kThresholdAbs = 1e-37;  // absolute margin of threshold() (subnormal roundings)
 constexpr double kFloatRange = 1e18;     // |values| beyond this disable the float pass
-constexpr float kPiF = static_cast<float>(std::numbers::pi);
 constexpr float kTwoPiF = static_cast<float>(kTwoPi);
 using Dims = Eigen::Array<float, kMaxDof, 1>;  // fixed size: Eigen emits unrolled packet code
 
