@@ -70,7 +70,7 @@ nlohmann::json statsJson(const PlannerStats& s) {
 }
 
 nlohmann::json timesJson(const PipelineTimes& t) {
-  return {{"plan", t.plan},     {"simplify", t.simplify}, {"correct", t.correct}, {"refine", t.refine}, {"retime", t.retime},
+  return {{"plan", t.plan},     {"route", t.route},       {"simplify", t.simplify}, {"correct", t.correct}, {"refine", t.refine}, {"retime", t.retime},
           {"sample", t.sample}, {"verify", t.verify},     {"total", t.total}};
 }
 
@@ -136,6 +136,14 @@ nlohmann::json trajectoryJson(const Problem& problem, const PipelineResult& r, c
   j["discontinuities_found"] = r.discontinuities_found;
   j["discontinuities_fixed"] = r.discontinuities_fixed;
   j["shortcuts"] = r.shortcuts;
+  j["route_search"] = {{"status", to_string(r.route.status)},
+                       {"cost", to_string(r.route.cost)},
+                       {"padded", r.route_padded},
+                       {"initial_cost", r.route.initial_cost},
+                       {"cost_found", r.route.cost_found},
+                       {"samples", r.route.samples},
+                       {"edge_checks", r.route.edge_checks},
+                       {"rounds", r.route.rounds}};
   j["replans"] = r.replans;
   j["failed_attempts"] = r.failed_attempts;
   j["densify_retries"] = r.densify_retries;

@@ -57,7 +57,16 @@ Pipeline::Pipeline(const Problem& problem, PipelineSettings settings)
       swapped_(makeRoleSwapped(*problem.system)),
       settings_(settings),
       ws_(problem.system->world(), settings.planner.seed),
-      rng_(settings.planner.seed) {}
+      rng_(settings.planner.seed) {
+  if (settings_.route_search && settings_.route_clearance > 0.0) {
+    const double padding = problem.world->padding() + settings_.route_clearance;
+    route_sys_ = problem.route_system && problem.route_system->world().padding() == padding
+                     ? problem.route_system
+                     : withExtraPadding(problem, settings_.route_clearance);
+    route_swapped_ = makeRoleSwapped(*route_sys_);
+    route_ws_ = std::make_unique<SystemWorkspace>(route_sys_->world(), settings.planner.seed);
+  }
+}
 
 PipelineResult Pipeline::run(const Endpoint& start, const Endpoint& goal) {
   // A trajectory that fails the final check (a collision between the planner's check resolution and the
@@ -117,6 +126,23 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
   unwrapPath(sys, path);
   r.raw_length = pathLength(sys, path);
   auto t = Clock::now();
+  r.route.status = RouteSearchStatus::kNoBudget;
+  if (settings_.route_search && settings_.planner.sampler == SamplerMode::kJoint) {
+    RouteSearchSettings rs = settings_.route;
+    rs.interpolation = settings_.planner.interpolation;
+    rs.interpolation.mode = PredictorMode::kJoint;
+    rs.cost = settings_.cost;
+    // On the padded world when both ends keep the clearance there.
+    const bool padded = route_sys_ && route_sys_->check(path.front(), *route_ws_) == StateStatus::kValid &&
+                        route_sys_->check(path.back(), *route_ws_) == StateStatus::kValid;
+    if (padded)
+      r.route = searchRoute(*route_sys_, dual() ? route_swapped_.get() : nullptr, path, rs, *route_ws_, rng_);
+    else
+      r.route = searchRoute(sys, dual(), path, rs, ws_, rng_);
+    r.route_padded = padded;
+  }
+  r.times.route = since(t);
+  t = Clock::now();
   if (settings_.simplify) r.shortcuts = simplify(path);
   r.times.simplify = since(t);
   t = Clock::now();
@@ -305,6 +331,7 @@ bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& state
 int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
                        int attempts, double time_limit) {
   const BimanualSystem& sys = *problem_.system;
+  const CostMeter meter(sys, settings_.cost);
   InterpolationCounters counters;
   const auto t0 = Clock::now();
   int accepted = 0;
@@ -320,8 +347,8 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
     const EdgeOutcome e = interpolateDual(sys, dual(), path[i], path[j], 1.0, is, ws_, counters,
                                           [&](const VectorX& q) { segment.push_back(q); });
     if (!e.reached) continue;
-    const double new_len = stateDistance(sys, path[i], segment.front()) + pathLength(sys, segment);
-    if (new_len >= pathLength(sys, path, i, j) - 1e-9) continue;
+    const double new_len = meter.distance(path[i], segment.front()) + meter.length(segment);
+    if (new_len >= meter.length(path, i, j) - 1e-9) continue;
     segment.back() = path[j];  // keep the waypoint exactly (equal within the reach tolerance)
     // A shortcut pulls the path taut against the obstacles, where the motion between two valid states can
     // graze one: its steps must also pass the fine segment check.

@@ -1,5 +1,8 @@
 #include "duet/engine/problem.hpp"
 
+#include <cmath>
+#include <stdexcept>
+
 namespace duet {
 
 namespace {
@@ -70,6 +73,21 @@ Expected<Problem> loadProblem(const ProblemSpec& spec) {
 
 std::shared_ptr<const BimanualSystem> withLeader(const Problem& p, Arm leader) {
   return std::make_shared<const BimanualSystem>(p.setup, p.world, p.system->X_LR(), leader, p.system->settings());
+}
+
+std::shared_ptr<const BimanualSystem> withExtraPadding(const Problem& p, double extra) {
+  if (!(extra >= 0.0) || !std::isfinite(extra))
+    throw std::invalid_argument("withExtraPadding: extra padding " + std::to_string(extra) + " m is not a finite value >= 0");
+  CollisionWorldOptions options;
+  options.padding = p.world->padding() + extra;
+  options.held_transform = p.transform == "explicit" ? "" : p.transform;
+  auto world = CollisionWorld::create(*p.setup, *p.scene, options);
+  if (!world.ok()) throw std::invalid_argument("withExtraPadding: " + world.error().describe());  // built once already
+  SystemSettings ss = p.system->settings();
+  ss.reachability_samples = 0;
+  ss.padding = options.padding;
+  return std::make_shared<const BimanualSystem>(p.setup, std::make_shared<const CollisionWorld>(std::move(world).value()),
+                                                p.system->X_LR(), p.system->leader(), ss);
 }
 
 }  // namespace duet

@@ -5,9 +5,11 @@
 
 #include "duet/engine/pipeline.hpp"
 #include "duet/engine/problem.hpp"
+#include "engine_fixtures.hpp"
 #include "test_paths.hpp"
 
 using namespace duet;
+using duet::test::keyConfiguration;
 
 namespace {
 
@@ -18,18 +20,6 @@ Problem iiwaProblem() {
   auto p = loadProblem(spec);
   if (!p.ok()) FAIL(p.error().describe());
   return std::move(p).value();
-}
-
-Endpoint keyConfiguration(const Problem& p, const std::string& name) {
-  std::ifstream in(p.setup->file);
-  const auto j = nlohmann::json::parse(in);
-  const auto q14 = j.at("key_configurations").at(name);
-  VectorX l(7), r(7);
-  for (int i = 0; i < 7; ++i) {
-    l[i] = q14[static_cast<std::size_t>(i)].get<double>();
-    r[i] = q14[static_cast<std::size_t>(7 + i)].get<double>();
-  }
-  return Endpoint::configuration(l, r);
 }
 
 void requireValidPath(const BimanualSystem& sys, const PlanResult& r, const InterpolationSettings& is) {

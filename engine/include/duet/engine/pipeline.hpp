@@ -6,10 +6,12 @@
 /// that passes every check is returned as kVerified.
 ///
 /// Thread-safety: one Pipeline per thread; the Problem (setup, world, system) is shared as const.
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "duet/engine/planner.hpp"
+#include "duet/engine/route_search.hpp"
 #include "duet/engine/problem.hpp"
 #include "duet/trajectory/toppra.hpp"
 #include "duet/trajectory/trajectory.hpp"
@@ -24,6 +26,20 @@ struct PipelineSettings {
   /// its paths were up to 15 % shorter (docs/engine.md, "Path tightening"). Its edges are made at the planner's
   /// step; refine() then checks and repairs them at the fine step.
   bool tighten = false;
+  /// Route search (route_search.hpp) on the planner's path before simplification: an informed lazy roadmap
+  /// between its ends replaces it by a cheaper way around the obstacles, which shortcutting cannot reach.
+  /// Off by default: it costs a few hundred ms on the iiwa shelves (docs/engine.md, "Route search"). Joint
+  /// sampler only (ignored in Cartesian mode); its interpolation is the planner's.
+  bool route_search = false;
+  RouteSearchSettings route;  ///< its interpolation and cost are set from `planner` and `cost`
+  /// Clearance (m) that route search keeps: it validates its states on a copy of the collision world padded
+  /// by this (Problem::route_system, or one the pipeline builds, ~12 ms), so that its taut routes do not graze
+  /// the obstacles where the retimed spline would then touch them. When the path's ends are closer than this
+  /// to something, route search validates on the problem's own world. 0: always the problem's own world.
+  double route_clearance = 0.002;
+  /// The length that route search and shortcutting minimise. kArmAngle (iiwa followers only; others measure
+  /// kCSpace) is Cohn et al.'s 8-D measure, the one IK-GCS optimises.
+  PathCost cost = PathCost::kCSpace;
   int shortcut_attempts = 150;       ///< random shortcut attempts
   double shortcut_time_limit = 0.05; ///< s, wall-time budget of shortcutting
   double control_rate = kDefaultControlRate;  ///< Hz
@@ -73,7 +89,7 @@ struct SampledTrajectory {
 };
 
 struct PipelineTimes {
-  double plan = 0, simplify = 0, correct = 0, refine = 0, retime = 0, sample = 0, verify = 0, total = 0;  ///< s
+  double plan = 0, route = 0, simplify = 0, correct = 0, refine = 0, retime = 0, sample = 0, verify = 0, total = 0;  ///< s
 };
 
 struct PipelineResult {
@@ -88,6 +104,8 @@ struct PipelineResult {
   double max_velocity_ratio = 0.0, max_acceleration_ratio = 0.0;    ///< over all samples
   int discontinuities_found = 0, discontinuities_fixed = 0;
   int shortcuts = 0;
+  RouteSearchStats route;           ///< what route search did (status kNoBudget when it was off)
+  bool route_padded = false;        ///< route search validated on the padded world (route_clearance)
   int replans = 0;                  ///< replans after failed final checks
   /// Why each replanned attempt failed, in order ("<status>: <message>"); size() == replans.
   std::vector<std::string> failed_attempts;
@@ -143,6 +161,9 @@ class Pipeline {
   std::shared_ptr<const BimanualSystem> swapped_;  // the same problem with the other arm leading
   PipelineSettings settings_;
   SystemWorkspace ws_;
+  // Route search on the padded world (route_clearance): its system, its role swap and a workspace on it.
+  std::shared_ptr<const BimanualSystem> route_sys_, route_swapped_;
+  std::unique_ptr<SystemWorkspace> route_ws_;
   std::mt19937_64 rng_;
   ToppraWorkspace toppra_ws_;
 };

@@ -25,6 +25,10 @@ struct Problem {
   std::shared_ptr<const CollisionWorld> world;
   std::shared_ptr<const BimanualSystem> system;
   std::string transform;
+  /// Optional: the system on a collision world with extra padding that route search validates against
+  /// (withExtraPadding). Pipelines build their own when it is null or padded differently; a caller running
+  /// many queries on one problem sets it once.
+  std::shared_ptr<const BimanualSystem> route_system;
 };
 
 /// Loads and builds everything; errors name the file, field and value.
@@ -32,5 +36,10 @@ Expected<Problem> loadProblem(const ProblemSpec& spec);
 
 /// The same problem with the other arm leading (shares setup, scene and collision world).
 std::shared_ptr<const BimanualSystem> withLeader(const Problem& p, Arm leader);
+
+/// The problem's system on a new collision world whose padding is the problem's plus `extra` (m): its valid
+/// states keep that clearance to every obstacle and between bodies. No reachability box (its states are
+/// checked like the problem's otherwise). Throws std::invalid_argument on a negative or non-finite `extra`.
+std::shared_ptr<const BimanualSystem> withExtraPadding(const Problem& p, double extra);
 
 }  // namespace duet

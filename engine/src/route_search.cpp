@@ -1,0 +1,653 @@
+#include "duet/engine/route_search.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <queue>
+
+#include "duet/engine/kd_tree.hpp"
+#include "duet/engine/planner.hpp"
+#include "duet/kinematics/ik_iiwa.hpp"
+
+namespace duet {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+const IiwaIkSolver* armAngleSolver(const BimanualSystem& sys) {
+  return dynamic_cast<const IiwaIkSolver*>(&sys.followerIk());
+}
+
+// Coordinates in which the cost is a plain (wrapped) Euclidean distance: the full state for kCSpace; the leader
+// joints and the follower's arm angle for kArmAngle.
+void costCoordinates(const BimanualSystem& sys, const IiwaIkSolver* iiwa, const VectorX& q, Eigen::VectorXd& out) {
+  const int nL = sys.leaderDof();
+  if (iiwa == nullptr) {
+    out = q;
+    return;
+  }
+  out.resize(nL + 1);
+  out.head(nL) = q.head(nL);
+  out[nL] = iiwa->psiAndBranchOf(q.tail(sys.followerDof())).psi;
+}
+
+WeightedWrappedMetric costMetric(const BimanualSystem& sys, const IiwaIkSolver* iiwa) {
+  const int nL = sys.leaderDof();
+  const int m = iiwa == nullptr ? sys.dof() : nL + 1;
+  std::uint32_t mask = 0;
+  for (int i = 0; i < (iiwa == nullptr ? sys.dof() : nL); ++i)
+    if (sys.wraps(i)) mask |= std::uint32_t{1} << i;
+  if (iiwa != nullptr) mask |= std::uint32_t{1} << nL;  // psi is an angle
+  return WeightedWrappedMetric(Eigen::VectorXd::Ones(m), mask);
+}
+
+// Largest wrapped |a_i - b_i| over full states.
+double wrappedMaxAbs(const BimanualSystem& sys, const VectorX& a, const VectorX& b) {
+  double m = 0.0;
+  for (int i = 0; i < sys.dof(); ++i) {
+    const double x = b[i] - a[i];
+    m = std::max(m, std::abs(sys.wraps(i) ? wrapAngle(x) : x));
+  }
+  return m;
+}
+
+// An edge straight in the arm-angle chart: leader joints and the follower's arm angle linear, the follower
+// solved in closed form at that arm angle on the branch of `from`. Every state is checked (sys.check) and must
+// be continuous with its predecessor (continuousOnEitherChart, the pipeline's own test). Emits each state and
+// returns true when the last one is `to` within the reach tolerance. Both ends must be on one branch.
+template <class Emit>
+bool walkArmAngle(const BimanualSystem& sys, const IiwaIkSolver& iiwa, const VectorX& from, const VectorX& to,
+                  const InterpolationSettings& is, SystemWorkspace& ws, InterpolationCounters& counters, Emit&& emit) {
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  const PsiBranch a = iiwa.psiAndBranchOf(from.tail(nF)), b = iiwa.psiAndBranchOf(to.tail(nF));
+  if (a.branch != b.branch) return false;
+  const double dpsi = wrapAngle(b.psi - a.psi);
+  const int steps = std::max(jointSteps(sys, from.head(nL), to.head(nL), is),
+                             static_cast<int>(std::ceil(std::abs(dpsi) / is.joint_step - 1e-9)));
+  VectorX q_L(nL), q_F(nF), q(sys.dof()), prev = from;
+  for (int k = 1; k <= steps; ++k) {
+    const double t = static_cast<double>(k) / steps;
+    for (int i = 0; i < nL; ++i) {
+      const double d = to[i] - from[i];
+      q_L[i] = from[i] + t * (sys.wraps(i) ? wrapAngle(d) : d);
+    }
+    ++counters.steps;
+    ++counters.ik_calls;
+    if (iiwa.solve(sys.followerTipTarget(q_L), wrapAngle(a.psi + t * dpsi), a.branch, q_F) != IkStatus::kSolved) {
+      ++counters.ik_failures;
+      return false;
+    }
+    q.head(nL) = q_L;
+    q.tail(nF) = q_F;
+    // Closed-form joints come in (-pi, pi]: keep the follower's continuous joints in the predecessor's turn.
+    for (int i = nL; i < sys.dof(); ++i)
+      if (sys.wraps(i)) q[i] = prev[i] + wrapAngle(q[i] - prev[i]);
+    if (!continuousOnEitherChart(sys, prev, q, is)) {
+      ++counters.jumps;
+      return false;
+    }
+    ++counters.collision_checks;
+    const StateStatus st = sys.check(q, ws);
+    if (st != StateStatus::kValid) {
+      if (st == StateStatus::kCollision) ++counters.collisions;
+      if (st == StateStatus::kJointLimits) ++counters.limit_failures;
+      if (st == StateStatus::kSingular) ++counters.singular_failures;
+      return false;
+    }
+    emit(q);
+    prev = q;
+  }
+  return wrappedMaxAbs(sys, prev, to) <= is.reach_tolerance;
+}
+
+// A route as corners joined by edges: edges[k] holds the states after corners[k] up to corners[k + 1] (its
+// last state); cost[k] is its cost.
+struct Chain {
+  std::vector<VectorX> corners;
+  std::vector<std::vector<VectorX>> edges;
+  std::vector<double> cost;
+};
+
+double edgeCost(const CostMeter& meter, const VectorX& from, const std::vector<VectorX>& states) {
+  return states.empty() ? 0.0 : meter.distance(from, states.front()) + meter.length(states);
+}
+
+// Shortens the chain within its way around the obstacles: greedy corner-to-corner shortcuts, then an elastic
+// band (each corner moved toward the nearest point of the chord of its neighbours, in the cost's coordinates,
+// with step halving; kept when both new edges hold and the cost drops), with every edge split at its middle
+// state when the band has settled.
+template <class BudgetLeft, class Walk, class Lift, class Coords>
+void relaxChain(Chain& c, const CostMeter& meter, const WeightedWrappedMetric& metric, const RouteSearchSettings& s,
+                BudgetLeft&& budget_left, Walk&& walk, Lift&& lift, RouteSearchStats& stats, Coords&& coords) {
+  std::vector<VectorX> e1, e2;
+  auto shortcut = [&] {
+    for (std::size_t i = 0; i + 2 < c.corners.size() && budget_left(); ++i) {
+      for (std::size_t j = c.corners.size() - 1; j >= i + 2 && budget_left(); --j) {
+        double old = 0.0;
+        for (std::size_t k = i; k < j; ++k) old += c.cost[k];
+        if (meter.distance(c.corners[i], c.corners[j]) >= old - s.min_gain) continue;
+        e1.clear();
+        if (!walk(c.corners[i], c.corners[j], e1)) continue;
+        e1.back() = c.corners[j];
+        const double w = edgeCost(meter, c.corners[i], e1);
+        if (w >= old - s.min_gain) continue;
+        c.corners.erase(c.corners.begin() + static_cast<long>(i) + 1, c.corners.begin() + static_cast<long>(j));
+        c.edges.erase(c.edges.begin() + static_cast<long>(i) + 1, c.edges.begin() + static_cast<long>(j));
+        c.cost.erase(c.cost.begin() + static_cast<long>(i) + 1, c.cost.begin() + static_cast<long>(j));
+        c.edges[i] = e1;
+        c.cost[i] = w;
+        ++stats.relax_shortcuts;
+        break;
+      }
+    }
+  };
+  Eigen::VectorXd ca, cb, cx, dab, dax, moved;
+  VectorX q;
+  auto relax = [&](std::size_t k) {
+    coords(c.corners[k - 1], ca);
+    coords(c.corners[k + 1], cb);
+    coords(c.corners[k], cx);
+    dab.resize(ca.size());
+    dax.resize(ca.size());
+    metric.difference(ca, cb, dab);
+    metric.difference(ca, cx, dax);
+    const double ll = dab.squaredNorm();
+    const double t = ll > 0.0 ? std::clamp(dax.dot(dab) / ll, 0.0, 1.0) : 0.0;
+    const double old = c.cost[k - 1] + c.cost[k];
+    for (double alpha = 1.0; alpha >= s.min_relax_step && budget_left(); alpha *= 0.5) {
+      moved = ca + dax + alpha * (t * dab - dax);
+      if (!lift(moved, c.corners[k], q)) continue;
+      if (meter.distance(c.corners[k - 1], q) + meter.distance(q, c.corners[k + 1]) >= old - s.min_gain) continue;
+      e1.clear();
+      e2.clear();
+      if (!walk(c.corners[k - 1], q, e1)) continue;
+      e1.back() = q;
+      if (!walk(q, c.corners[k + 1], e2)) continue;
+      e2.back() = c.corners[k + 1];
+      const double w1 = edgeCost(meter, c.corners[k - 1], e1), w2 = edgeCost(meter, q, e2);
+      if (w1 + w2 >= old - s.min_gain) continue;
+      c.corners[k] = q;
+      c.edges[k - 1] = e1;
+      c.edges[k] = e2;
+      c.cost[k - 1] = w1;
+      c.cost[k] = w2;
+      ++stats.relax_moves;
+      return true;
+    }
+    return false;
+  };
+  shortcut();
+  for (int sub = 0;; ++sub) {
+    for (bool moved_any = true; moved_any && budget_left();) {
+      moved_any = false;
+      for (std::size_t k = 1; k + 1 < c.corners.size() && budget_left(); ++k) moved_any = relax(k) || moved_any;
+    }
+    shortcut();
+    if (sub >= s.max_subdivisions || !budget_left()) break;
+    // Split every edge of 2 or more states at its middle state (free: its states are stored).
+    Chain d;
+    d.corners.push_back(c.corners.front());
+    for (std::size_t k = 0; k < c.edges.size(); ++k) {
+      const std::vector<VectorX>& e = c.edges[k];
+      if (e.size() >= 2) {
+        const std::size_t m = e.size() / 2 - 1;  // e[m] becomes a corner
+        d.edges.emplace_back(e.begin(), e.begin() + static_cast<long>(m) + 1);
+        d.cost.push_back(edgeCost(meter, d.corners.back(), d.edges.back()));
+        d.corners.push_back(e[m]);
+        d.edges.emplace_back(e.begin() + static_cast<long>(m) + 1, e.end());
+        d.cost.push_back(edgeCost(meter, d.corners.back(), d.edges.back()));
+      } else {
+        d.edges.push_back(e);
+        d.cost.push_back(c.cost[k]);
+      }
+      d.corners.push_back(c.corners[k + 1]);
+    }
+    c = std::move(d);
+    ++stats.subdivisions;
+  }
+}
+
+struct Edge {
+  int to = 0;
+  double cost = 0.0;
+  int record = -1;  // index of its check (searchRoute's `checked`), -1 while unchecked
+};
+
+}  // namespace
+
+const char* to_string(PathCost c) {
+  switch (c) {
+    case PathCost::kCSpace: return "c_space";
+    case PathCost::kArmAngle: return "arm_angle";
+  }
+  return "?";
+}
+
+const char* to_string(RouteSearchStatus s) {
+  switch (s) {
+    case RouteSearchStatus::kImproved: return "improved";
+    case RouteSearchStatus::kNotShorter: return "not_shorter";
+    case RouteSearchStatus::kNoRoute: return "no_route";
+    case RouteSearchStatus::kTimeLimit: return "time_limit";
+    case RouteSearchStatus::kEdgeLimit: return "edge_limit";
+    case RouteSearchStatus::kNoBudget: return "no_budget";
+    case RouteSearchStatus::kTooShort: return "too_short";
+    case RouteSearchStatus::kInvalidInput: return "invalid_input";
+  }
+  return "?";
+}
+
+CostMeter::CostMeter(const BimanualSystem& sys, PathCost cost)
+    : sys_(&sys), iiwa_(cost == PathCost::kArmAngle ? armAngleSolver(sys) : nullptr) {}
+
+PathCost CostMeter::cost() const { return iiwa_ != nullptr ? PathCost::kArmAngle : PathCost::kCSpace; }
+
+double CostMeter::distance(const VectorX& a, const VectorX& b) const {
+  if (iiwa_ == nullptr) return stateDistance(*sys_, a, b);
+  const int nL = sys_->leaderDof(), nF = sys_->followerDof();
+  double s = 0.0;
+  for (int i = 0; i < nL; ++i) {
+    const double x = b[i] - a[i];
+    const double d = sys_->wraps(i) ? wrapAngle(x) : x;
+    s += d * d;
+  }
+  const double dpsi = wrapAngle(iiwa_->psiAndBranchOf(b.tail(nF)).psi - iiwa_->psiAndBranchOf(a.tail(nF)).psi);
+  return std::sqrt(s + dpsi * dpsi);
+}
+
+double CostMeter::length(const std::vector<VectorX>& path, std::size_t first, std::size_t last) const {
+  double len = 0.0;
+  for (std::size_t k = first + 1; k <= last && k < path.size(); ++k) len += distance(path[k - 1], path[k]);
+  return len;
+}
+
+double CostMeter::length(const std::vector<VectorX>& path) const {
+  return path.empty() ? 0.0 : length(path, 0, path.size() - 1);
+}
+
+double pathCost(const BimanualSystem& sys, const std::vector<VectorX>& path, PathCost cost) {
+  return CostMeter(sys, cost).length(path);
+}
+
+RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* swapped, std::vector<VectorX>& path,
+                             const RouteSearchSettings& s, SystemWorkspace& ws, std::mt19937_64& rng) {
+  const auto t0 = Clock::now();
+  RouteSearchStats stats;
+  const IiwaIkSolver* iiwa = s.cost == PathCost::kArmAngle ? armAngleSolver(sys) : nullptr;
+  stats.cost = iiwa != nullptr ? PathCost::kArmAngle : PathCost::kCSpace;
+  auto fail = [&](RouteSearchStatus st) {
+    stats.status = st;
+    return stats;
+  };
+  const int n = sys.dof(), nL = sys.leaderDof(), nF = sys.followerDof();
+  for (const VectorX& q : path)
+    if (q.size() != n || !q.allFinite()) return fail(RouteSearchStatus::kInvalidInput);
+  if (swapped && (swapped->dof() != n || swapped->leader() != sys.follower()))
+    return fail(RouteSearchStatus::kInvalidInput);
+  if (!(s.samples >= 0) || !(s.attempts_per_sample >= 1) || !(s.neighbors >= 1) || !(s.informed_factor > 1.0) ||
+      !(s.max_edge_checks >= 1) || !(s.alternatives >= 1) || !(s.alternative_penalty >= 1.0) || std::isnan(s.time_limit))
+    return fail(RouteSearchStatus::kInvalidInput);
+  if (path.size() < 2) return fail(RouteSearchStatus::kTooShort);
+  stats.initial_cost = pathCost(sys, path, stats.cost);
+  if (!(s.time_limit > 0.0)) return fail(RouteSearchStatus::kNoBudget);
+
+  const VectorX start = path.front(), goal = path.back();
+  const WeightedWrappedMetric metric = costMetric(sys, iiwa);
+  const int m = metric.dimension();
+  // Roadmap vertices: 0 = start, 1 = goal, then valid samples; C holds their cost coordinates.
+  std::vector<VectorX> V{start, goal};
+  std::vector<Eigen::VectorXd> C(2);
+  costCoordinates(sys, iiwa, start, C[0]);
+  costCoordinates(sys, iiwa, goal, C[1]);
+  // The informed set: a prolate hyperspheroid in the cost's coordinates with foci start and goal.
+  Eigen::VectorXd diff(m);
+  metric.difference(C[0], C[1], diff);
+  const double dist = diff.norm();
+  if (!(dist > 1e-9)) return fail(RouteSearchStatus::kTooShort);
+  const double c_max = stats.initial_cost;
+  if (!(c_max > dist * (1.0 + 1e-9))) return fail(RouteSearchStatus::kNotShorter);  // already the straight edge
+  const Eigen::VectorXd axis = diff / dist;
+  const Eigen::VectorXd centre = C[0] + 0.5 * diff;
+  // Arm-angle samples are lifted on the branches of the ends.
+  int branches[2] = {0, 0};
+  int num_branches = 0;
+  if (iiwa != nullptr) {
+    branches[num_branches++] = iiwa->psiAndBranchOf(start.tail(nF)).branch;
+    const int b_goal = iiwa->psiAndBranchOf(goal.tail(nF)).branch;
+    if (b_goal != branches[0]) branches[num_branches++] = b_goal;
+  }
+  auto out_of_time = [&] { return seconds(t0, Clock::now()) > s.time_limit; };
+
+  // Checked edges, kept across rounds (vertex ids are stable: rounds only append).
+  struct Checked {
+    int state_begin = 0, state_end = 0;
+    bool reached = false;
+    double cost = 0.0;  // of the stored states, when reached
+  };
+  std::vector<Checked> checked;
+  std::vector<std::pair<int, int>> checked_pairs;  // (from, to) of each check
+  std::vector<VectorX> pool;  // emitted states of the edges that reach
+  const CostMeter meter(sys, stats.cost);
+  // The input path joins the roadmap: a state every `path_spacing` of cost, joined to the previous one by the
+  // stored stretch of the path between them. A route then always exists, and the search may mix the two.
+  bool path_added = false;
+  auto add_path = [&] {
+    path_added = true;
+    int from = 0;
+    double acc = 0.0;
+    int run_begin = 0;
+    for (std::size_t k = 1; k < path.size(); ++k) {
+      acc += meter.distance(path[k - 1], path[k]);
+      pool.push_back(path[k]);
+      const bool last = k + 1 == path.size();
+      if (!last && acc < s.path_spacing) continue;
+      int to = 1;
+      if (!last) {
+        to = static_cast<int>(V.size());
+        V.push_back(path[k]);
+        C.emplace_back();
+        costCoordinates(sys, iiwa, path[k], C.back());
+      }
+      Checked rec;
+      rec.state_begin = run_begin;
+      rec.state_end = static_cast<int>(pool.size());
+      rec.reached = true;
+      rec.cost = acc;
+      checked.push_back(rec);
+      checked_pairs.push_back({from, to});
+      from = to;
+      acc = 0.0;
+      run_begin = static_cast<int>(pool.size());
+    }
+    stats.path_vertices = static_cast<int>(V.size()) - 2 - stats.samples;
+  };
+  std::vector<std::vector<Edge>> adj;
+  std::vector<Neighbor> near;
+  std::vector<double> g, h;
+  std::vector<int> parent, parent_edge, route;
+  std::vector<char> avoid;  // vertices of routes already relaxed (alternatives)
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform;
+  Eigen::VectorXd u(m), x(m);
+  VectorX q_L(nL), seed_F(nF), q_F(nF), q(n);
+  // One edge: straight in the arm-angle chart first (its cost is then the graph's), else the planner's
+  // interpolation on either chart. Appends the emitted states to `out` (nothing when refused).
+  auto walk = [&](const VectorX& from, const VectorX& to, std::vector<VectorX>& out) {
+    ++stats.edge_checks;
+    const std::size_t size0 = out.size();
+    auto keep = [&](const VectorX& st) { out.push_back(st); };
+    if (iiwa != nullptr) {
+      if (walkArmAngle(sys, *iiwa, from, to, s.interpolation, ws, stats.interpolation, keep)) return true;
+      out.resize(size0);
+    }
+    if (interpolateDual(sys, swapped, from, to, 1.0, s.interpolation, ws, stats.interpolation, keep).reached)
+      return true;
+    out.resize(size0);
+    return false;
+  };
+  // One round of samples: valid states drawn uniformly from the informed set of diameter factor * dist.
+  auto draw = [&](double factor) {
+    const double c = factor * dist, a = 0.5 * c, b = 0.5 * std::sqrt(std::max(0.0, c * c - dist * dist));
+    const std::size_t wanted = V.size() + static_cast<std::size_t>(s.samples);
+    const long max_attempts = stats.attempts + static_cast<long>(s.samples) * s.attempts_per_sample;
+    while (V.size() < wanted && stats.attempts < max_attempts) {
+      if ((stats.attempts & 63) == 0 && out_of_time()) break;
+      ++stats.attempts;
+      for (int i = 0; i < m; ++i) u[i] = normal(rng);
+      u *= std::pow(uniform(rng), 1.0 / m) / u.norm();  // uniform in the unit ball
+      x = centre + b * u + (a - b) * u.dot(axis) * axis;
+      bool inside = true;
+      for (int i = 0; i < nL && inside; ++i) inside = x[i] >= sys.lower()[i] && x[i] <= sys.upper()[i];
+      if (!inside) {
+        ++stats.outside_limits;
+        continue;
+      }
+      q_L = x.head(nL);
+      const Eigen::Isometry3d target = sys.followerTipTarget(q_L);
+      bool lifted = false;
+      if (!sys.followerIk().outsideWorkspace(target)) {
+        if (iiwa != nullptr) {  // the follower at the sampled arm angle, on a branch of the ends
+          for (int k = 0; k < num_branches && !lifted; ++k)
+            lifted = iiwa->solve(target, wrapAngle(x[nL]), branches[k], q_F) == IkStatus::kSolved;
+        } else {  // the corrector from the sample's follower part
+          seed_F = x.tail(nF);
+          lifted = sys.followerCorrector().solve(target, seed_F, ws.ik, q_F) == IkStatus::kSolved;
+        }
+      }
+      if (!lifted) {
+        ++stats.lift_failures;
+        continue;
+      }
+      q.head(nL) = q_L;
+      q.tail(nF) = q_F;
+      if (sys.check(q, ws) != StateStatus::kValid) {
+        ++stats.invalid;
+        continue;
+      }
+      V.push_back(q);
+      C.emplace_back();
+      costCoordinates(sys, iiwa, q, C.back());
+    }
+    stats.samples = static_cast<int>(V.size()) - 2;
+  };
+  // Lazy A* over the roadmap (g, h, parent, parent_edge sized to it): the cheapest route over edges not refused
+  // (edges at vertices marked in `avoid` cost alternative_penalty times more); its unchecked edges are checked
+  // from the start, and the search repeats until a route holds (kImproved, in `route`), none is left (kNoRoute)
+  // or a budget runs out.
+  auto lazy_search = [&]() -> RouteSearchStatus {
+    for (;;) {
+      ++stats.searches;
+      std::fill(g.begin(), g.end(), std::numeric_limits<double>::infinity());
+      std::fill(parent.begin(), parent.end(), -1);
+      open = decltype(open)();
+      g[0] = 0.0;
+      open.push({h[0], 0});
+      while (!open.empty()) {
+        const auto [f, v] = open.top();
+        open.pop();
+        if (f > g[static_cast<std::size_t>(v)] + h[static_cast<std::size_t>(v)]) continue;  // stale entry
+        if (v == 1) break;
+        const auto& edges = adj[static_cast<std::size_t>(v)];
+        for (int k = 0; k < static_cast<int>(edges.size()); ++k) {
+          const Edge& e = edges[static_cast<std::size_t>(k)];
+          if (e.record >= 0 && !checked[static_cast<std::size_t>(e.record)].reached) continue;
+          const auto w = static_cast<std::size_t>(e.to);
+          const bool penalised = avoid[static_cast<std::size_t>(v)] != 0 || avoid[w] != 0;
+          const double cand = g[static_cast<std::size_t>(v)] + (penalised ? s.alternative_penalty : 1.0) * e.cost;
+          if (cand < g[w]) {
+            g[w] = cand;
+            parent[w] = v;
+            parent_edge[w] = k;
+            open.push({cand + h[w], e.to});
+          }
+        }
+      }
+      if (parent[1] < 0) return RouteSearchStatus::kNoRoute;
+      route.clear();
+      for (int v = 1; v != 0; v = parent[static_cast<std::size_t>(v)]) route.push_back(v);
+      route.push_back(0);
+      std::reverse(route.begin(), route.end());
+      bool holds = true;
+      for (std::size_t k = 0; k + 1 < route.size() && holds; ++k) {
+        Edge& e = adj[static_cast<std::size_t>(route[k])][static_cast<std::size_t>(parent_edge[static_cast<std::size_t>(route[k + 1])])];
+        if (e.record >= 0) continue;  // checked and reaching
+        if (stats.edge_checks >= s.max_edge_checks) return RouteSearchStatus::kEdgeLimit;
+        if (out_of_time()) return RouteSearchStatus::kTimeLimit;
+        Checked rec;
+        rec.state_begin = static_cast<int>(pool.size());
+        rec.reached = walk(V[static_cast<std::size_t>(route[k])], V[static_cast<std::size_t>(route[k + 1])], pool);
+        if (!rec.reached) {
+          ++stats.edges_refused;
+          pool.resize(static_cast<std::size_t>(rec.state_begin));
+          holds = false;
+        }
+        rec.state_end = static_cast<int>(pool.size());
+        if (rec.reached) {
+          pool.back() = V[static_cast<std::size_t>(route[k + 1])];  // the target exactly (within the reach tolerance)
+          rec.cost = meter.distance(V[static_cast<std::size_t>(route[k])], pool[static_cast<std::size_t>(rec.state_begin)]) +
+                     meter.length(pool, static_cast<std::size_t>(rec.state_begin), pool.size() - 1);
+          e.cost = rec.cost;
+        }
+        e.record = static_cast<int>(checked.size());
+        checked.push_back(rec);
+        checked_pairs.push_back({route[k], route[k + 1]});
+      }
+      if (holds) return RouteSearchStatus::kImproved;
+    }
+  };
+  RouteSearchStatus result = RouteSearchStatus::kNoRoute;
+  double factor = std::min(s.informed_factor, c_max / dist);
+  // Rounds of samples in growing informed sets; when none holds a route, a last search with the input path
+  // in the roadmap (it always holds one).
+  bool grown_out = false;
+  for (int round = 0;; ++round) {
+    const bool fallback = round >= s.rounds || grown_out;
+    if (fallback && (path_added || !(s.path_spacing > 0.0))) break;
+    const auto t_round = Clock::now();
+    if (fallback) {
+      add_path();
+    } else {
+      ++stats.rounds;
+      stats.factor = factor;
+      draw(factor);
+    }
+    const auto t_sampled = Clock::now();
+    stats.time_sampling += seconds(t_round, t_sampled);
+
+    // k-nearest graph under the cost (symmetric: an edge of either end's neighbourhood).
+    const int M = static_cast<int>(V.size());
+    KdTree tree(metric);
+    tree.reserve(static_cast<std::size_t>(M));
+    for (int i = 0; i < M; ++i) tree.insert(C[static_cast<std::size_t>(i)]);
+    adj.assign(static_cast<std::size_t>(M), {});
+    stats.edges = 0;
+    auto add = [&](int i, int j, double w) {
+      for (const Edge& e : adj[static_cast<std::size_t>(i)])
+        if (e.to == j) return;
+      Edge e;
+      e.to = j;
+      e.cost = w;
+      adj[static_cast<std::size_t>(i)].push_back(e);
+      ++stats.edges;
+    };
+    for (int i = 0; i < M; ++i) {
+      tree.kNearest(C[static_cast<std::size_t>(i)], s.neighbors + 1, near);
+      for (const Neighbor& nb : near) {
+        const int j = static_cast<int>(nb.index);
+        if (j == i) continue;
+        add(i, j, nb.distance);
+        add(j, i, nb.distance);
+      }
+    }
+    // Edge checks of earlier rounds (the lists are small: a linear lookup per vertex pair).
+    // The checks made so far (stored path stretches included) give those edges their true cost.
+    for (std::size_t k = 0; k < checked_pairs.size(); ++k) {
+      const auto [i, j] = checked_pairs[k];
+      add(i, j, 0.0);  // present already unless a path stretch between states that are not neighbours
+      for (Edge& e : adj[static_cast<std::size_t>(i)]) {
+        if (e.to != j) continue;
+        e.record = static_cast<int>(k);
+        if (checked[k].reached) e.cost = checked[k].cost;
+      }
+    }
+    const auto t_graph = Clock::now();
+    stats.time_graph += seconds(t_sampled, t_graph);
+
+    g.assign(static_cast<std::size_t>(M), 0.0);
+    h.resize(static_cast<std::size_t>(M));
+    parent.assign(static_cast<std::size_t>(M), -1);
+    parent_edge.assign(static_cast<std::size_t>(M), -1);
+    avoid.assign(static_cast<std::size_t>(M), 0);
+    for (int i = 0; i < M; ++i) h[static_cast<std::size_t>(i)] = metric.distance(C[static_cast<std::size_t>(i)], C[1]);
+    result = lazy_search();
+    stats.time_search += seconds(t_graph, Clock::now());
+    if (result != RouteSearchStatus::kNoRoute || fallback || out_of_time()) break;
+    grown_out = factor >= c_max / dist;
+    factor = std::min(factor * s.growth, c_max / dist);
+  }
+  if (result == RouteSearchStatus::kNoRoute && out_of_time()) result = RouteSearchStatus::kTimeLimit;
+  if (result != RouteSearchStatus::kImproved) return fail(result);
+
+  // The route as a chain of corners joined by its checked edges, relaxed.
+  auto budget_left = [&] { return !out_of_time() && stats.edge_checks < s.max_edge_checks; };
+  auto lift_coords = [&](const Eigen::VectorXd& cx, const VectorX& like, VectorX& q_out) {
+    for (int i = 0; i < nL; ++i)
+      if (!(cx[i] >= sys.lower()[i] && cx[i] <= sys.upper()[i])) return false;
+    q_out.resize(n);
+    q_out.head(nL) = cx.head(nL);
+    const Eigen::Isometry3d target = sys.followerTipTarget(q_out.head(nL));
+    if (sys.followerIk().outsideWorkspace(target)) return false;
+    if (iiwa != nullptr) {
+      if (iiwa->solve(target, wrapAngle(cx[nL]), iiwa->psiAndBranchOf(like.tail(nF)).branch, q_F) != IkStatus::kSolved)
+        return false;
+      for (int i = 0; i < nF; ++i)  // continuous follower joints in the turn of `like`
+        q_F[i] = sys.wraps(nL + i) ? like[nL + i] + wrapAngle(q_F[i] - like[nL + i]) : q_F[i];
+    } else {
+      seed_F = cx.tail(nF);
+      if (sys.followerCorrector().solve(target, seed_F, ws.ik, q_F) != IkStatus::kSolved) return false;
+    }
+    q_out.tail(nF) = q_F;
+    return sys.check(q_out, ws) == StateStatus::kValid;
+  };
+  auto relaxed_route = [&] {
+    Chain chain;
+    for (std::size_t k = 0; k < route.size(); ++k) {
+      chain.corners.push_back(V[static_cast<std::size_t>(route[k])]);
+      if (k == 0) continue;
+      const Edge& e = adj[static_cast<std::size_t>(route[k - 1])][static_cast<std::size_t>(parent_edge[static_cast<std::size_t>(route[k])])];
+      const Checked& rec = checked[static_cast<std::size_t>(e.record)];
+      chain.edges.emplace_back(pool.begin() + rec.state_begin, pool.begin() + rec.state_end);
+      chain.cost.push_back(rec.cost);
+    }
+    const auto t_relax = Clock::now();
+    if (s.relax)
+      relaxChain(chain, meter, metric, s, budget_left, walk, lift_coords, stats,
+                 [&](const VectorX& st, Eigen::VectorXd& out) { costCoordinates(sys, iiwa, st, out); });
+    stats.time_relax += seconds(t_relax, Clock::now());
+    return chain;
+  };
+  auto chain_cost = [](const Chain& c) { return std::accumulate(c.cost.begin(), c.cost.end(), 0.0); };
+  stats.route_edges = static_cast<int>(route.size()) - 1;
+  Chain chain = relaxed_route();
+  stats.cost_graph = 0.0;
+  for (std::size_t k = 1; k < route.size(); ++k)
+    stats.cost_graph += checked[static_cast<std::size_t>(
+                                    adj[static_cast<std::size_t>(route[k - 1])][static_cast<std::size_t>(parent_edge[static_cast<std::size_t>(route[k])])].record)]
+                            .cost;
+  // Alternatives: routes that avoid the vertices of those found so far, each relaxed; the cheapest is kept.
+  for (int alt = 1; alt < s.alternatives && budget_left(); ++alt) {
+    for (std::size_t k = 1; k + 1 < route.size(); ++k) avoid[static_cast<std::size_t>(route[k])] = 1;
+    const auto t_alt = Clock::now();
+    const RouteSearchStatus st = lazy_search();
+    stats.time_search += seconds(t_alt, Clock::now());
+    if (st != RouteSearchStatus::kImproved) break;
+    ++stats.alternatives;
+    Chain other = relaxed_route();
+    if (chain_cost(other) < chain_cost(chain)) {
+      chain = std::move(other);
+      ++stats.alternatives_kept;
+    }
+  }
+  std::vector<VectorX> found{start};
+  for (const auto& e : chain.edges) found.insert(found.end(), e.begin(), e.end());
+  unwrapPath(sys, found);
+  // The last emitted state is the goal within the reach tolerance: end on the input's goal exactly (continuous
+  // joints in the turn the route arrives in).
+  VectorX last = goal;
+  const VectorX& prev = found.size() >= 2 ? found[found.size() - 2] : start;
+  for (int i = 0; i < n; ++i)
+    if (sys.wraps(i)) last[i] = prev[i] + wrapAngle(goal[i] - prev[i]);
+  found.back() = last;
+  stats.cost_found = pathCost(sys, found, stats.cost);
+  if (!(stats.cost_found < stats.initial_cost)) return fail(RouteSearchStatus::kNotShorter);
+  path = std::move(found);
+  stats.status = RouteSearchStatus::kImproved;
+  return stats;
+}
+
+}  // namespace duet

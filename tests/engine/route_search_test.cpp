@@ -1,0 +1,255 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+
+#include "duet/engine/pipeline.hpp"
+#include "duet/engine/route_search.hpp"
+#include "engine_fixtures.hpp"
+#include "test_paths.hpp"
+
+using namespace duet;
+using duet::test::keyConfiguration;
+using duet::test::loadSetup;
+using duet::test::rawPaths;
+using duet::test::requireInvariants;
+
+namespace {
+
+// A machine-independent budget: the edge-check cap binds, the wall-time limit only guards against a hang.
+RouteSearchSettings budget(PathCost cost, int samples, int edge_checks) {
+  RouteSearchSettings s;
+  s.cost = cost;
+  s.samples = samples;
+  s.max_edge_checks = edge_checks;
+  s.time_limit = 60.0 * test::kTimeScale;
+  return s;
+}
+
+bool samePath(const std::vector<VectorX>& a, const std::vector<VectorX>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (!(a[k].array() == b[k].array()).all()) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("routes found on the iiwa shelves keep every state valid, on the constraint and continuous, the ends exact, "
+          "and cost what they report, less than the input") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, nullptr, 3, 21);
+  REQUIRE(raws.size() == 3);
+  SystemWorkspace ws(sys.world(), 3);
+  int improved = 0;
+  for (const PathCost cost : {PathCost::kArmAngle, PathCost::kCSpace}) {
+    for (std::size_t q = 0; q < raws.size(); ++q) {
+      INFO("query " << q << " cost " << to_string(cost));
+      std::vector<VectorX> path = raws[q];
+      std::mt19937_64 rng(7 + q);
+      const RouteSearchStats st = searchRoute(sys, swapped.get(), path, budget(cost, 300, 400), ws, rng);
+      INFO(to_string(st.status) << ": " << st.initial_cost << " -> " << st.cost_found << ", " << st.samples << " samples, "
+                                << st.edge_checks << " checks");
+      REQUIRE(st.cost == cost);  // the iiwa follower has an arm angle: no fallback
+      REQUIRE((st.status == RouteSearchStatus::kImproved || st.status == RouteSearchStatus::kNotShorter ||
+               st.status == RouteSearchStatus::kEdgeLimit));
+      REQUIRE(st.initial_cost == Approx(pathCost(sys, raws[q], cost)).epsilon(1e-12));
+      if (st.status != RouteSearchStatus::kImproved) {
+        REQUIRE(samePath(path, raws[q]));
+        continue;
+      }
+      ++improved;
+      requireInvariants(sys, *swapped, raws[q], path, InterpolationSettings{});
+      const double found = pathCost(sys, path, cost);
+      REQUIRE(found == Approx(st.cost_found).epsilon(1e-9));
+      REQUIRE(found < st.initial_cost);
+    }
+  }
+  // The raw RRT paths wander: the roadmap finds a cheaper way for most of them.
+  REQUIRE(improved >= 4);
+}
+
+TEST_CASE("route search is deterministic for the same inputs and seed when the edge-check cap binds") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, nullptr, 1, 5);
+  REQUIRE(!raws.empty());
+  std::vector<VectorX> a = raws[0], b = raws[0];
+  SystemWorkspace ws1(sys.world(), 1), ws2(sys.world(), 2);
+  std::mt19937_64 r1(99), r2(99);
+  const auto s1 = searchRoute(sys, swapped.get(), a, budget(PathCost::kArmAngle, 200, 150), ws1, r1);
+  const auto s2 = searchRoute(sys, swapped.get(), b, budget(PathCost::kArmAngle, 200, 150), ws2, r2);
+  REQUIRE(s1.status == s2.status);
+  REQUIRE(s1.edge_checks == s2.edge_checks);
+  REQUIRE(samePath(a, b));
+}
+
+TEST_CASE("with no samples route search still relaxes the input path, never making it longer") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, nullptr, 2, 31);
+  REQUIRE(!raws.empty());
+  SystemWorkspace ws(sys.world(), 4);
+  for (const auto& raw : raws) {
+    std::vector<VectorX> path = raw;
+    std::mt19937_64 rng(3);
+    const auto st = searchRoute(sys, swapped.get(), path, budget(PathCost::kArmAngle, 0, 300), ws, rng);
+    INFO(to_string(st.status) << " " << st.initial_cost << " -> " << st.cost_found);
+    REQUIRE(st.samples == 0);
+    REQUIRE(st.path_vertices > 0);  // the input path is the roadmap
+    REQUIRE((st.status == RouteSearchStatus::kImproved || st.status == RouteSearchStatus::kNotShorter));
+    if (st.status == RouteSearchStatus::kImproved) {
+      requireInvariants(sys, *swapped, raw, path, InterpolationSettings{});
+      REQUIRE(pathCost(sys, path, PathCost::kArmAngle) < st.initial_cost);
+    }
+    // Without the input path in the roadmap and without samples, only the direct edge could be a route.
+    std::vector<VectorX> bare = raw;
+    RouteSearchSettings none = budget(PathCost::kArmAngle, 0, 300);
+    none.path_spacing = 0.0;
+    const auto st2 = searchRoute(sys, swapped.get(), bare, none, ws, rng);
+    REQUIRE(st2.path_vertices == 0);
+    REQUIRE((st2.status == RouteSearchStatus::kNoRoute || st2.status == RouteSearchStatus::kImproved));
+    if (st2.status == RouteSearchStatus::kNoRoute) {
+      REQUIRE(st2.edge_checks == 1);  // the direct edge, refused
+      REQUIRE(samePath(bare, raw));
+    }
+  }
+}
+
+TEST_CASE("route search measures C-space on followers without an arm angle and keeps the invariants there") {
+  const Problem p = loadSetup("dual_gen3", "gen3_sparse");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, "kinova_gen3", 2, 41);
+  REQUIRE(!raws.empty());
+  SystemWorkspace ws(sys.world(), 6);
+  for (const auto& raw : raws) {
+    std::vector<VectorX> path = raw;
+    std::mt19937_64 rng(11);
+    const auto st = searchRoute(sys, swapped.get(), path, budget(PathCost::kArmAngle, 150, 200), ws, rng);
+    INFO(to_string(st.status) << " " << st.initial_cost << " -> " << st.cost_found);
+    REQUIRE(st.cost == PathCost::kCSpace);
+    REQUIRE(st.initial_cost == Approx(pathLength(sys, raw)).epsilon(1e-12));
+    if (st.status == RouteSearchStatus::kImproved) {
+      requireInvariants(sys, *swapped, raw, path, InterpolationSettings{});
+      REQUIRE(pathLength(sys, path) < pathLength(sys, raw));
+    } else {
+      REQUIRE(samePath(path, raw));
+    }
+  }
+}
+
+TEST_CASE("route search refuses bad input and settings and leaves the path unchanged") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, nullptr, 1, 51);
+  REQUIRE(!raws.empty());
+  const std::vector<VectorX> raw = raws[0];
+  SystemWorkspace ws(sys.world(), 1);
+  std::mt19937_64 rng(1);
+  auto run = [&](std::vector<VectorX> path, const RouteSearchSettings& s, const BimanualSystem* sw) {
+    const auto st = searchRoute(sys, sw, path, s, ws, rng);
+    REQUIRE(samePath(path, raw));
+    return st.status;
+  };
+  RouteSearchSettings s = budget(PathCost::kArmAngle, 50, 50);
+  RouteSearchSettings bad = s;
+  bad.informed_factor = 1.0;
+  REQUIRE(run(raw, bad, swapped.get()) == RouteSearchStatus::kInvalidInput);
+  bad = s;
+  bad.neighbors = 0;
+  REQUIRE(run(raw, bad, swapped.get()) == RouteSearchStatus::kInvalidInput);
+  bad = s;
+  bad.time_limit = std::nan("");
+  REQUIRE(run(raw, bad, swapped.get()) == RouteSearchStatus::kInvalidInput);
+  bad = s;
+  bad.time_limit = 0.0;
+  REQUIRE(run(raw, bad, swapped.get()) == RouteSearchStatus::kNoBudget);
+  REQUIRE(run(raw, s, p.system.get()) == RouteSearchStatus::kInvalidInput);  // not the role-swapped system
+  std::vector<VectorX> nan_path = raw;
+  nan_path[1][0] = std::nan("");
+  {
+    std::vector<VectorX> copy = nan_path;
+    REQUIRE(searchRoute(sys, swapped.get(), copy, s, ws, rng).status == RouteSearchStatus::kInvalidInput);
+    REQUIRE(std::isnan(copy[1][0]));
+  }
+  std::vector<VectorX> one{raw.front()};
+  REQUIRE(searchRoute(sys, swapped.get(), one, s, ws, rng).status == RouteSearchStatus::kTooShort);
+  std::vector<VectorX> still{raw.front(), raw.front()};
+  REQUIRE(searchRoute(sys, swapped.get(), still, s, ws, rng).status == RouteSearchStatus::kTooShort);
+}
+
+TEST_CASE("path costs: the arm-angle meter equals the 8-D length on iiwa followers and falls back to C-space elsewhere") {
+  const Problem iiwa = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const Problem ur5 = loadSetup("dual_ur5", "ur5_sparse");
+  for (const Problem* p : {&iiwa, &ur5}) {
+    const BimanualSystem& sys = *p->system;
+    SystemWorkspace ws(sys.world(), 2);
+    std::mt19937_64 rng(17);
+    std::vector<VectorX> path;
+    VectorX q;
+    for (int k = 0; k < 12; ++k) {
+      REQUIRE(sys.randomValidState(rng, ws, q));
+      path.push_back(q);
+    }
+    const CostMeter arm(sys, PathCost::kArmAngle), cs(sys, PathCost::kCSpace);
+    REQUIRE(cs.cost() == PathCost::kCSpace);
+    REQUIRE(cs.length(path) == Approx(pathLength(sys, path)).epsilon(1e-12));
+    if (p == &iiwa) {
+      REQUIRE(arm.cost() == PathCost::kArmAngle);
+      REQUIRE(arm.length(path) == Approx(armAngleSpaceLength(sys, path)).epsilon(1e-12));
+    } else {
+      REQUIRE(arm.cost() == PathCost::kCSpace);
+      REQUIRE(arm.length(path) == Approx(pathLength(sys, path)).epsilon(1e-12));
+    }
+    // A metric: symmetric, zero on equal states, the triangle inequality over consecutive triples.
+    for (std::size_t k = 0; k + 2 < path.size(); ++k) {
+      REQUIRE(arm.distance(path[k], path[k]) == 0.0);
+      REQUIRE(arm.distance(path[k], path[k + 1]) == Approx(arm.distance(path[k + 1], path[k])).epsilon(1e-12));
+      REQUIRE(arm.distance(path[k], path[k + 2]) <= arm.distance(path[k], path[k + 1]) + arm.distance(path[k + 1], path[k + 2]) + 1e-12);
+    }
+  }
+}
+
+TEST_CASE("a padded copy of the system is stricter: every state it accepts the problem's system accepts") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const auto padded = withExtraPadding(p, 0.02);
+  REQUIRE(padded->world().padding() == Approx(p.world->padding() + 0.02));
+  REQUIRE_THROWS_AS(withExtraPadding(p, -0.001), std::invalid_argument);
+  REQUIRE_THROWS_AS(withExtraPadding(p, std::nan("")), std::invalid_argument);
+  SystemWorkspace ws(p.system->world(), 1), wp(padded->world(), 1);
+  std::mt19937_64 rng(23);
+  int stricter = 0;
+  VectorX q;
+  for (int k = 0; k < 300; ++k) {
+    REQUIRE(p.system->randomValidState(rng, ws, q));
+    const StateStatus st = padded->check(q, wp);
+    REQUIRE((st == StateStatus::kValid || st == StateStatus::kCollision));
+    if (st == StateStatus::kCollision) ++stricter;
+  }
+  // 2 cm of padding refuses some states valid without it in the shelves.
+  REQUIRE(stricter > 0);
+}
+
+TEST_CASE("the pipeline with route search verifies the iiwa shelves queries on the padded world") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  PipelineSettings s;
+  s.route_search = true;
+  s.cost = PathCost::kArmAngle;
+  s.route.samples = 300;
+  s.route.max_edge_checks = 400;
+  s.route.time_limit = 60.0 * test::kTimeScale;
+  s.planner.time_limit = 10.0 * test::kTimeScale;
+  s.planner.seed = 3;
+  Pipeline pipe(p, s);
+  const PipelineResult r = pipe.run(keyConfiguration(p, "middle"), keyConfiguration(p, "bottom"));
+  INFO(to_string(r.status) << " " << r.message << " route " << to_string(r.route.status));
+  REQUIRE(r.status == PipelineStatus::kVerified);
+  REQUIRE(r.route_padded);
+  REQUIRE(r.route.status == RouteSearchStatus::kImproved);
+  REQUIRE(r.times.route > 0.0);
+}
