@@ -251,6 +251,8 @@ TEST_CASE("duet plan exits 2 naming the file, the field and the value for each m
       {"/options/sampler", "sideways", false, {"options.sampler", "must be \"joint\" or \"cartesian\"", "'sideways'"}},
       {"/options/leader", "middle", false, {"options.leader", "must be \"left\" or \"right\"", "'middle'"}},
       {"/options/simplify", "yes", false, {"options.simplify", "must be true or false", "'\"yes\"'"}},
+      {"/options/route_search", 1, false, {"options.route_search", "must be true or false", "'1'"}},
+      {"/options/cost", "joint_space", false, {"options.cost", "must be \"c_space\" or \"arm_angle\"", "'joint_space'"}},
       {"/options/seed", -3, false, {"options.seed", "must be an integer >= 0", "'-3'"}},
       {"/options/seed", 1.5, false, {"options.seed", "must be an integer >= 0", "'1.5'"}},
       {"/options/time_limit", "10", false, {"options.time_limit", "expected a number", "'\"10\"'"}},
@@ -273,6 +275,12 @@ TEST_CASE("duet plan exits 2 naming the file, the field and the value for each m
   q["options"]["sampler"] = "joint";
   const std::string file = writeJson("orientation_joint.json", q);
   expectBadInput(plan(file), {file, "options.sampler", "needs the cartesian sampler"});
+  // Route search walks joint-space edges: it cannot keep an orientation.
+  json qr = ur5Query();
+  qr["options"]["sampler"] = "cartesian";
+  qr["options"]["route_search"] = true;
+  const std::string file_r = writeJson("route_cartesian.json", qr);
+  expectBadInput(plan(file_r), {file_r, "options.route_search", "needs the joint sampler"});
 }
 
 TEST_CASE("duet plan exits 2 for a zero, negative or infinite time limit, seed, preimage count or control rate",
@@ -692,6 +700,8 @@ TEST_CASE("duet plan exits 1 with retiming failed naming the duration and the sa
     q["goal"] = {{"pose", rec.at("goal").at("leader_tool")}};
     q["setup"] = writeJson("tiny_limits_setup.json", setup);
     q["options"]["time_limit"] = 5.0 * test::kTimeScale;
+    // No shortcutting: its wall-clock budget would make the path, and with it the failure, depend on the load.
+    q["options"]["simplify"] = false;
     const fs::path out = scratch() / "tiny_limits_out";
     const CliRun r = runDuet({"plan", writeJson("tiny_limits_query.json", q), "--out", out.string()});
     INFO("limit " << limit << "\n" << r.out << r.err);

@@ -205,3 +205,26 @@ TEST_CASE("exports list joints left then right whichever arm leads") {
     CHECK(csv.rfind("time,left/", 0) == 0);
   }
 }
+
+TEST_CASE("duet plan with route search on the iiwa shelves verifies and reports the route found in the 8-D measure") {
+  const std::string dir = tempDir("route");
+  std::ifstream qin(test::robotsPath("queries/iiwa_top_middle.json"));
+  nlohmann::json q = nlohmann::json::parse(qin);
+  q["options"]["route_search"] = true;
+  q["options"]["cost"] = "arm_angle";
+  const std::string file = dir + "/route_query.json";
+  std::ofstream(file) << q.dump(1);
+  std::ostringstream out, err;
+  const int code = runPlan(file, PlanOptions{dir, false, "", true}, robotsDir(), out, err);
+  INFO(out.str() << err.str());
+  REQUIRE(code == kExitOk);
+  std::ifstream jin(dir + "/trajectory.json");
+  const nlohmann::json j = nlohmann::json::parse(jin);
+  CHECK(j.at("status") == "verified");
+  const auto& rs = j.at("route_search");
+  CHECK(rs.at("status") == "improved");
+  CHECK(rs.at("cost") == "arm_angle");
+  CHECK(rs.at("padded") == true);
+  CHECK(rs.at("cost_found").get<double>() < rs.at("initial_cost").get<double>());
+  CHECK(j.at("times_s").at("route").get<double>() > 0.0);
+}

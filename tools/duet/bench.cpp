@@ -118,7 +118,10 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
     std::cerr << "duet: " << setup_json.error().describe() << "\n";
     return kExitBadInput;
   }
-  const Problem& p = problem.value();
+  Problem p = problem.value();
+  PipelineSettings proto;
+  proto.route_search = opt.route_search;
+  if (opt.route_search) p.route_system = withExtraPadding(p, proto.route_clearance);  // once, shared by every run
   auto key = [&](const std::string& name, EndpointSpec& e) {
     const auto& q = setup_json.value().at("key_configurations").at(name);
     e.left.resize(7);
@@ -131,7 +134,7 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
   const std::pair<const char*, const char*> queries[] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
   struct Row {
     std::string name;
-    std::vector<double> length, length_qt, t_plan, t_pipe, duration, residual;
+    std::vector<double> length, length_qt, t_plan, t_route, t_pipe, duration, residual;
     int success = 0, runs = 0;
   };
   std::vector<Row> rows;
@@ -144,16 +147,21 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
     key(to, q.goal);
     for (int s = 1; s <= opt.seeds; ++s) {
       q.seed = static_cast<std::uint64_t>(s);
-      Pipeline pipe(p, makeSettings(q));
+      PipelineSettings settings = makeSettings(q);
+      settings.route_search = opt.route_search;
+      settings.cost = opt.cost;
+      Pipeline pipe(p, settings);
       const PipelineResult r = pipe.run(makeEndpoint(q.start), makeEndpoint(q.goal));
       const bool ok = r.status == PipelineStatus::kVerified;
       const double length_qt = armAngleSpaceLength(*p.system, r.path);
       ++row.runs;
       std::cerr << row.name << " seed " << s << ": " << to_string(r.status) << " plan " << fmt(r.times.plan * 1e3, 1)
-                << " ms, pipeline " << fmt(r.times.total * 1e3, 1) << " ms, length " << fmt(r.length) << ", duration "
+                << " ms, route " << fmt(r.times.route * 1e3, 1) << " ms (" << to_string(r.route.status) << "), pipeline "
+                << fmt(r.times.total * 1e3, 1) << " ms, length " << fmt(r.length) << ", duration "
                 << fmt(r.duration) << " s" << (r.replans > 0 ? ", replans " + std::to_string(r.replans) : std::string()) << "\n";
       runs.push_back({{"query", row.name}, {"seed", s}, {"status", to_string(r.status)}, {"message", r.message},
-                      {"t_plan_s", r.times.plan}, {"t_pipe_s", r.times.total}, {"length", r.length},
+                      {"t_plan_s", r.times.plan}, {"t_route_s", r.times.route}, {"route_status", to_string(r.route.status)},
+                      {"t_pipe_s", r.times.total}, {"length", r.length},
                       {"length_arm_angle_space", length_qt}, {"replans", r.replans}, {"failed_attempts", r.failed_attempts},
                       {"planner_time_s", r.plan.stats.time_total}, {"planner_iterations", r.plan.stats.iterations},
                       {"raw_length", r.raw_length}, {"duration_s", r.duration},
@@ -164,6 +172,7 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
       row.length.push_back(r.length);
       row.length_qt.push_back(length_qt);
       row.t_plan.push_back(r.times.plan);
+      row.t_route.push_back(r.times.route);
       row.t_pipe.push_back(r.times.total);
       row.duration.push_back(r.duration);
       row.residual.push_back(std::max(r.max_residual_position, r.max_residual_rotation));
@@ -173,7 +182,8 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
 
   const std::string machine = machineName();
   std::cout << "## iiwa shelves (Table I layout): " << opt.seeds << " seeds per query, time limit " << opt.time_limit
-            << " s\n\nmachine: " << machine << "\n\n";
+            << " s, route search " << (opt.route_search ? std::string("on (cost ") + to_string(opt.cost) + ")" : "off")
+            << "\n\nmachine: " << machine << "\n\n";
   std::cout << "| method | top→middle length | time [s] | middle→bottom length | time [s] | bottom→top length | time [s] |\n";
   std::cout << "|---|---|---|---|---|---|---|\n";
   auto paper = paperResults(robots_dir);
@@ -198,8 +208,8 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
   for (const Row& r : rows) std::cout << " | " << fmt(median(r.length_qt)) << " | " << fmt(median(r.t_plan), 3);
   std::cout << " |\n\n";
   std::cout << "| query | success | median length (C-space) | median length (leader + psi) | median t_plan [s] | "
-               "median t_pipe [s] | median duration [s] | Cohn et al. 2026 duration [s] | max residual |\n"
-               "|---|---|---|---|---|---|---|---|---|\n";
+               "median t_route [s] | median t_pipe [s] | median duration [s] | Cohn et al. 2026 duration [s] | max residual |\n"
+               "|---|---|---|---|---|---|---|---|---|---|\n";
   int total_success = 0, total_runs = 0;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const Row& r = rows[k];
@@ -215,18 +225,21 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
     char res[32];
     std::snprintf(res, sizeof res, "%.1e", max_res);
     std::cout << "| " << r.name << " | " << r.success << "/" << r.runs << " | " << fmt(median(r.length)) << " | "
-              << fmt(median(r.length_qt)) << " | " << fmt(median(r.t_plan), 3) << " | " << fmt(median(r.t_pipe), 3) << " | " << fmt(median(r.duration)) << " | "
+              << fmt(median(r.length_qt)) << " | " << fmt(median(r.t_plan), 3) << " | " << fmt(median(r.t_route), 3) << " | "
+              << fmt(median(r.t_pipe), 3) << " | " << fmt(median(r.duration)) << " | "
               << cohn << " | " << res << " |\n";
   }
   const double rate = total_runs ? static_cast<double>(total_success) / total_runs : 0.0;
   std::cout << "\noverall success " << total_success << "/" << total_runs << "\n";
   if (!opt.json_file.empty()) {
     nlohmann::json j = {{"benchmark", "iiwa-shelves"}, {"machine", machine}, {"seeds", opt.seeds},
-                        {"time_limit_s", opt.time_limit}, {"runs", runs}, {"success_rate", rate}};
+                        {"time_limit_s", opt.time_limit}, {"route_search", opt.route_search},
+                        {"cost", to_string(opt.cost)}, {"runs", runs}, {"success_rate", rate}};
     for (const Row& r : rows)
       j["queries"].push_back({{"query", r.name}, {"success", r.success}, {"runs", r.runs},
                               {"median_length", num(median(r.length))},
                               {"median_length_arm_angle_space", num(median(r.length_qt))}, {"median_t_plan_s", num(median(r.t_plan))},
+                              {"median_t_route_s", num(median(r.t_route))},
                               {"median_t_pipe_s", num(median(r.t_pipe))}, {"median_duration_s", num(median(r.duration))}});
     if (!writeJson(opt.json_file, j)) return kExitBadInput;
   }

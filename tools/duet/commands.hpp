@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "duet/engine/route_search.hpp"
+
 namespace duet::cli {
 
 /// Options of `duet bench iiwa-shelves`.
@@ -13,6 +15,8 @@ struct IiwaBenchOptions {
   bool quick = false;        ///< 3 seeds
   std::string json_file;     ///< "" = no JSON
   double min_success = 0.0;  ///< exit 1 below this success rate (0..1)
+  bool route_search = true;  ///< route search in the pipeline (the lengths compared with IK-GCS)
+  PathCost cost = PathCost::kArmAngle;  ///< what route search and shortcutting minimise (IK-GCS: the 8-D measure)
 };
 int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir);
 

@@ -51,6 +51,12 @@ int main(int argc, char** argv) {
   b_iiwa->add_flag("--quick", iiwa.quick, "3 seeds per query");
   b_iiwa->add_option("--json", iiwa.json_file, "write the results as JSON");
   b_iiwa->add_option("--min-success", iiwa.min_success, "exit 1 below this success rate (0..1)")->check(CLI::Range(0.0, 1.0));
+  b_iiwa->add_flag("--route-search,!--no-route-search", iiwa.route_search,
+                   "route search before shortcutting (default on: the lengths compared with IK-GCS)");
+  std::string iiwa_cost = "arm_angle";
+  b_iiwa->add_option("--cost", iiwa_cost, "length minimised by route search and shortcutting")
+      ->check(CLI::IsMember({"arm_angle", "c_space"}))
+      ->capture_default_str();
 
   PlatformBenchOptions plat;
   std::string shard;
@@ -103,6 +109,7 @@ int main(int argc, char** argv) {
   }
   if (b_iiwa->parsed()) {
     if (iiwa.quick) iiwa.seeds = std::min(iiwa.seeds, 3);
+    iiwa.cost = iiwa_cost == "c_space" ? duet::PathCost::kCSpace : duet::PathCost::kArmAngle;
     return benchIiwaShelves(iiwa, robots);
   }
   if (b_plat->parsed()) {

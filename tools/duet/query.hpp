@@ -51,6 +51,8 @@ struct Query {
   std::optional<Arm> leader;
   bool simplify = true;
   bool tighten = false;  ///< simplification by path tightening instead of random shortcuts
+  bool route_search = false;  ///< route search before simplification (joint sampler only)
+  PathCost cost = PathCost::kCSpace;  ///< the length route search and shortcutting minimise
   double control_rate = kDefaultControlRate;  ///< Hz
 };
 
@@ -158,6 +160,13 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
           out.simplify = detail::boolean(rd, o, k, "options");
         } else if (k == "tighten") {
           out.tighten = detail::boolean(rd, o, k, "options");
+        } else if (k == "route_search") {
+          out.route_search = detail::boolean(rd, o, k, "options");
+        } else if (k == "cost") {
+          const std::string c = rd.string(o, k, "options");
+          if (c == "c_space") out.cost = PathCost::kCSpace;
+          else if (c == "arm_angle") out.cost = PathCost::kArmAngle;
+          else rd.fail(f, c, "must be \"c_space\" or \"arm_angle\"");
         } else if (k == "control_rate") {
           out.control_rate = rd.positive(o, k, "options");
           if (out.control_rate < kMinControlRate || out.control_rate > kMaxControlRate)
@@ -170,6 +179,8 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
     }
     if (out.orientation.enabled && out.sampler != SamplerMode::kCartesian)
       rd.fail("options.sampler", "joint", "an orientation constraint needs the cartesian sampler");
+    if (out.route_search && out.sampler != SamplerMode::kJoint)
+      rd.fail("options.route_search", "true", "route search needs the joint sampler (its edges do not hold an orientation)");
   } catch (const JsonFieldError& e) {
     return e.error;
   } catch (const nlohmann::json::exception& e) {
@@ -230,6 +241,8 @@ inline PipelineSettings makeSettings(const Query& q) {
   s.planner.max_preimages = q.preimages;
   s.simplify = q.simplify;
   s.tighten = q.tighten;
+  s.route_search = q.route_search;
+  s.cost = q.cost;
   s.control_rate = q.control_rate;
   return s;
 }
