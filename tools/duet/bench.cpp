@@ -609,12 +609,15 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       base.time_limit = opt.time_limit;
       base.preimages = opt.preimages;
       base.simplify = !opt.no_simplify;
+      base.route_search = opt.route_search;
       auto p = makeProblem(base);
       if (!p.ok()) {
         std::cerr << "duet: " << p.error().describe() << "\n";
         return kExitBadInput;
       }
       cell.problem = std::move(p).value();
+      if (opt.route_search)  // once per cell, shared by its runs
+        cell.problem.route_system = withExtraPadding(cell.problem, PipelineSettings{}.route_clearance);
       const nlohmann::json& list = rd.require(cj, "queries", path);
       const int n = opt.quick ? std::min<int>(3, static_cast<int>(list.size())) : static_cast<int>(list.size());
       for (int k = 0; k < n; ++k) {
@@ -666,6 +669,7 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       const Method method = methods[job.method];
       PipelineSettings settings = makeSettings(q);
       if (method == Method::kDuetNoSimplify) settings.simplify = false;
+      if (method == Method::kBaseline) settings.route_search = false;  // the paper's method, as published
       // Results independent of machine load: shortcutting bounded by its attempt count only.
       if (opt.deterministic) settings.shortcut_time_limit = std::numeric_limits<double>::infinity();
       RunRecord rec = method == Method::kBaseline ? runBaseline(cell.problem, settings, q) : runDuet(cell.problem, settings, q);
@@ -690,7 +694,8 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
   const std::string machine = machineName();
   std::cout << "## platforms (Table II layout)" << (opt.quick ? " --quick (3 queries per cell)" : "") << ", time limit "
             << opt.time_limit << " s, " << (opt.from_poses ? "from poses" : "from configurations") << ", threads "
-            << opt.threads << (opt.no_simplify ? ", simplification off" : "") << "\n\nmachine: " << machine << "\n\n";
+            << opt.threads << (opt.no_simplify ? ", simplification off" : "")
+            << (opt.route_search ? ", route search on (duet rows)" : "") << "\n\nmachine: " << machine << "\n\n";
   std::cout << "| platform | T | scene | planner | n | PSR % | t_plan mean [s] | t_plan median | length mean | t_pipe mean | "
                "t_pipe median | t_pipe p95 | paper PSR | paper t_plan | paper length | paper t_pipe |\n";
   std::cout << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -786,7 +791,8 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
   if (!opt.json_file.empty()) {
     nlohmann::json j = {{"benchmark", "platforms"}, {"machine", machine}, {"quick", opt.quick},
                         {"time_limit_s", opt.time_limit}, {"from_poses", opt.from_poses},
-                        {"simplify", !opt.no_simplify}, {"deterministic", opt.deterministic},
+                        {"simplify", !opt.no_simplify}, {"route_search", opt.route_search},
+                        {"deterministic", opt.deterministic},
                         {"shard", std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count)},
                         {"cells", std::move(out_cells)}};
     if (!ablation.is_null()) j["ablation"] = ablation;

@@ -37,6 +37,7 @@ struct PlatformBenchOptions {
   bool ablation = false;          ///< also run duet with simplification off on every query
   bool no_simplify = false;       ///< duet (and the baseline's pipeline) with simplification off
   bool deterministic = false;     ///< shortcutting bounded by its attempt count only (no wall-clock budget)
+  bool route_search = false;      ///< route search in duet's pipeline (not the baseline's); C-space cost
   std::string ompl_log_dir;       ///< "" or a directory for OMPL benchmark logs (one file per cell)
 };
 int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_dir);

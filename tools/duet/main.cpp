@@ -77,6 +77,8 @@ int main(int argc, char** argv) {
   b_plat->add_flag("--baseline", plat.baseline, "also run the paper's naive baseline (leader alone, follower by IK)");
   b_plat->add_flag("--ablation", plat.ablation, "also run duet with simplification off (one more row per cell)");
   b_plat->add_flag("--no-simplify", plat.no_simplify, "simplification off for every row");
+  b_plat->add_flag("--route-search", plat.route_search,
+                   "route search in duet's pipeline (C-space cost; the naive baseline keeps the paper's pipeline)");
   b_plat->add_flag("--deterministic", plat.deterministic,
                    "no wall-clock budget for shortcutting: results independent of load and thread count");
   b_plat->add_option("--ompl-log", plat.ompl_log_dir, "write OMPL benchmark logs, one per cell, into this directory");
