@@ -37,8 +37,8 @@ struct PipelineSettings {
   /// the obstacles where the retimed spline would then touch them. When the path's ends are closer than this
   /// to something, route search validates on the problem's own world. 0: always the problem's own world.
   double route_clearance = 0.002;
-  /// The length that route search and shortcutting minimise. kArmAngle (iiwa followers only; others measure
-  /// kCSpace) is Cohn et al.'s 8-D measure, the one IK-GCS optimises.
+  /// The length that route search and shortcutting minimise (tightenPath always measures C-space). kArmAngle
+  /// (iiwa followers only; others measure kCSpace) is Cohn et al.'s 8-D measure, the one IK-GCS optimises.
   PathCost cost = PathCost::kCSpace;
   int shortcut_attempts = 150;       ///< random shortcut attempts
   double shortcut_time_limit = 0.05; ///< s, wall-time budget of shortcutting
