@@ -8,6 +8,9 @@
 // BM_PathTightening/<platform>_<scene>_<T>/budget_ms:<B>: the same over the first 6 queries of that cell of
 // robots/queries/platforms.json, planned from their leader tool poses (seed 1; queries without a plan are
 // skipped, counted in `planned`).
+// BM_RouteSearch/iiwa_shelves/<query>: searchRoute (default settings, arm-angle cost, on the world padded by the
+// pipeline's 2 mm, as the pipeline runs it) on the same raw paths of seeds 1..10. Counters (medians): ms per
+// call, qtilde (8-D length after it), raw_qtilde, improved (share of calls that replaced the path).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -19,6 +22,7 @@
 
 #include "bm_support.hpp"
 #include "duet/engine/path_tightening.hpp"
+#include "duet/engine/route_search.hpp"
 #include "duet/engine/pipeline.hpp"
 #include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/lie.hpp"
@@ -171,6 +175,44 @@ void run(benchmark::State& state, const Case& c) {
   }
 }
 
+void runRoute(benchmark::State& state, const Case& c) {
+  if (c.raw.empty()) {
+    state.SkipWithError("no planned path");
+    return;
+  }
+  const auto padded = duet::withExtraPadding(*c.problem, duet::PipelineSettings{}.route_clearance);
+  const auto swapped = duet::makeRoleSwapped(*padded);
+  duet::SystemWorkspace ws(padded->world());
+  duet::RouteSearchSettings rs;
+  rs.cost = duet::PathCost::kArmAngle;
+  std::vector<double> ms, qt, raw_qt;
+  double improved = 0.0;
+  for (auto _ : state) {
+    ms.clear();
+    qt.clear();
+    raw_qt.clear();
+    improved = 0.0;
+    for (std::size_t k = 0; k < c.raw.size(); ++k) {
+      state.PauseTiming();
+      std::vector<duet::VectorX> p = c.raw[k];
+      std::mt19937_64 rng(c.seeds[k]);
+      state.ResumeTiming();
+      const auto t0 = std::chrono::steady_clock::now();
+      const duet::RouteSearchStats st = duet::searchRoute(*padded, swapped.get(), p, rs, ws, rng);
+      ms.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3);
+      state.PauseTiming();
+      qt.push_back(qtildeLength(*padded, p));
+      raw_qt.push_back(qtildeLength(*padded, c.raw[k]));
+      if (st.status == duet::RouteSearchStatus::kImproved) improved += 1.0;
+      state.ResumeTiming();
+    }
+  }
+  state.counters["ms"] = median(ms);
+  state.counters["qtilde"] = median(qt);
+  state.counters["raw_qtilde"] = median(raw_qt);
+  state.counters["improved"] = improved / static_cast<double>(c.raw.size());
+}
+
 int registerAll() {
   const char* queries[][3] = {{"top", "middle", "top_to_middle"}, {"middle", "bottom", "middle_to_bottom"},
                               {"bottom", "top", "bottom_to_top"}};
@@ -179,6 +221,9 @@ int registerAll() {
     benchmark::RegisterBenchmark((std::string("BM_PathTightening/iiwa_shelves/") + q[2]).c_str(),
                                  [from, to](benchmark::State& st) { run(st, iiwaCase(from, to)); })
         ->ArgName("budget_ms")->Arg(25)->Arg(50)->Arg(100)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark((std::string("BM_RouteSearch/iiwa_shelves/") + q[2]).c_str(),
+                                 [from, to](benchmark::State& st) { runRoute(st, iiwaCase(from, to)); })
+        ->Iterations(1)->Unit(benchmark::kMillisecond);
   }
   const char* cells[][3] = {{"kinova_gen3", "sparse", "T1"}, {"kinova_gen3", "dense", "T2"}, {"ur5", "sparse", "T1"},
                             {"ur5", "dense", "T3"}};
