@@ -10,6 +10,31 @@
 #include <stdexcept>
 #include <string>
 
+// Run-time dispatched AVX-512 kernels (GCC/clang on x86-64 only; the portable kernels are always built).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define DUET_KD_AVX512 1
+// GCC 12's AVX-512 intrinsics self-initialise their "undefined" pass-through operands, which
+// -Wmaybe-uninitialized reports wherever they are inlined (fixed in GCC 13): silenced for that header only.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+#else
+#include <immintrin.h>
+#endif
+#define DUET_KD_AVX512_TARGET __attribute__((target("avx512f")))
+#else
+#define DUET_KD_AVX512 0
+#endif
+#if defined(__GNUC__) || defined(__clang__)
+#define DUET_KD_ALWAYS_INLINE __attribute__((always_inline)) inline
+#define DUET_KD_NOINLINE __attribute__((noinline))
+#else
+#define DUET_KD_ALWAYS_INLINE inline
+#define DUET_KD_NOINLINE
+#endif
+
 namespace duet {
 namespace {
 
@@ -261,7 +286,8 @@ float floatUp(double x) {
 
 }  // namespace
 
-KdTree::KdTree(const WeightedWrappedMetric& metric) : metric_(metric), dim_(metric.dimension()) {
+KdTree::KdTree(const WeightedWrappedMetric& metric)
+    : metric_(metric), dim_(metric.dimension()), kernel_(bestKernel()) {
   std::array<double, kMaxDof> period{};
   metricArrays(metric_, w2_.data(), period.data());
   double max_w2 = 0.0;
@@ -280,6 +306,45 @@ KdTree::KdTree(const WeightedWrappedMetric& metric) : metric_(metric), dim_(metr
     periodf_[u] = period[u] < kInf ? kTwoPiF : kInfF;
     shiftf_[u] = period[u] < kInf ? kTwoPiF : 0.0F;
   }
+}
+
+const char* to_string(NeighborKernel kernel) {
+  switch (kernel) {
+    case NeighborKernel::kPortable:
+      return "portable";
+    case NeighborKernel::kAvx512:
+      return "avx512";
+  }
+  return "unknown";
+}
+
+bool KdTree::kernelAvailable(NeighborKernel kernel) {
+  switch (kernel) {
+    case NeighborKernel::kPortable:
+      return true;
+    case NeighborKernel::kAvx512:
+#if DUET_KD_AVX512
+    {
+      static const bool kHas = __builtin_cpu_supports("avx512f") != 0;
+      return kHas;
+    }
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
+NeighborKernel KdTree::bestKernel() {
+  return kernelAvailable(NeighborKernel::kAvx512) ? NeighborKernel::kAvx512 : NeighborKernel::kPortable;
+}
+
+void KdTree::setKernel(NeighborKernel kernel) {
+  if (!kernelAvailable(kernel)) {
+    throw std::invalid_argument(std::string("KdTree::setKernel: kernel ") + to_string(kernel) +
+                                " is not available on this CPU or build");
+  }
+  kernel_ = kernel;
 }
 
 void KdTree::checkPoint(const Eigen::Ref<const Eigen::VectorXd>& q, const char* what, bool finite) const {
@@ -698,7 +763,7 @@ bool KdTree::leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr,
   return true;
 }
 
-double KdTree::exactSquaredDistance(std::uint32_t index, const double* qn) const {
+DUET_KD_NOINLINE double KdTree::exactSquaredDistance(std::uint32_t index, const double* qn) const {
   // Same operations in the same order as blockDistances (LinearScan), so the result is bit-identical.
   const double* x = normalisedPoint(index);
   double sum = 0.0;
@@ -716,67 +781,170 @@ double KdTree::exactSquaredDistance(std::uint32_t index, const double* qn) const
   return sum;
 }
 
-template <class ResultSet>
-void KdTree::search(const double* qn, ResultSet& results) const {
-  if (root_ == kNone) return;
-  FloatQuery fq;
-  prepareQuery(qn, fq);
-  float thr = threshold(results.worst(), fq);
-  struct Pending {
-    std::uint32_t node;
-    float bound;
-  };
-  std::array<Pending, kMaxDepth + 1> stack;
-  std::size_t sp = 0;
-  std::uint32_t id = root_;
-  for (;;) {
-    bool reached = true;  // false: the descent was pruned before a leaf
-    while (nodes_[id].children != kNone) {
-      const Node& n = nodes_[id];
-      const std::uint32_t l = n.children;
-      const float bl = fq.usable ? boxBound(boxes_[l], fq) : 0.0F;
-      const float br = fq.usable ? boxBound(boxes_[l + 1], fq) : 0.0F;
-      // Equal bounds (typically both 0: q inside both boxes): the split plane decides.
-      const bool left_first = bl < br || (bl == br && splitKey(id, qn[n.split_dim]) < n.split_value);
-      const float b_near = left_first ? bl : br;
-      const float b_far = left_first ? br : bl;
-      if (!(b_far > thr)) {
-        require(sp < stack.size(), "depth bound exceeded on query");
-        stack[sp++] = {left_first ? l + 1 : l, b_far};
-      }
-      if (b_near > thr) {
-        reached = false;
-        break;
-      }
-      id = left_first ? l : l + 1;
+// The search loop, written once over a kernel type that supplies the two float bounds:
+//   pairBounds(tree, pair, fq, bl, br): the box bounds of the sibling pair boxes_[pair], boxes_[pair + 1];
+//   leafBounds(tree, block, count, fq, thr, lb): the slot bounds into lb and the mask of slots < count whose
+//     bound is <= thr (0: none; the caller then skips the leaf).
+// Kernel functions for a wider instruction set carry its target attribute; run() is inlined into a wrapper with
+// the same attribute, so the whole loop is compiled for that set. The exact re-check (exactSquaredDistance) is
+// never inlined: it stays compiled for the baseline, where no contraction to fused multiply-adds can change its
+// result, so every kernel returns LinearScan's bits.
+struct KdTree::Search {
+  struct Portable {
+    static void pairBounds(const KdTree& t, std::uint32_t pair, const FloatQuery& fq, float& bl, float& br) {
+      bl = t.boxBound(t.boxes_[pair], fq);
+      br = t.boxBound(t.boxes_[pair + 1], fq);
     }
-    if (reached) {
-      const Node* n = &nodes_[id];
-      const LeafBlock& b = blocks_[n->block];
-      std::array<float, kLeafCapacity> lb;
-      if (!fq.usable || leafBounds(b, fq, thr, lb.data())) {
-        for (std::uint32_t s = 0; s < n->count; ++s) {
-          if (fq.usable && lb[s] > thr) continue;
+    static std::uint32_t leafBounds(const KdTree& t, const LeafBlock& block, std::uint32_t count,
+                                    const FloatQuery& fq, float thr, float* lb) {
+      if (!t.leafBounds(block, fq, thr, lb)) return 0;
+      std::uint32_t mask = 0;
+      for (std::uint32_t s = 0; s < count; ++s) mask |= static_cast<std::uint32_t>(!(lb[s] > thr)) << s;
+      return mask;
+    }
+  };
+#if DUET_KD_AVX512
+  struct Avx512 {
+    // Per-dimension bound terms w_j² max(circular gap - slack, 0)² of one box (the float pass of boxBound).
+    DUET_KD_AVX512_TARGET static __m512 boxTerms(const Box& b, __m512 q, __m512 period, __m512 slack, __m512 w2) {
+      const __m512 lo = _mm512_load_ps(b.lo.data());
+      const __m512 hi = _mm512_load_ps(b.hi.data());
+      const __m512 zero = _mm512_setzero_ps();
+      const __m512 gap = _mm512_max_ps(_mm512_max_ps(_mm512_sub_ps(lo, q), _mm512_sub_ps(q, hi)), zero);
+      const __m512 other = _mm512_sub_ps(_mm512_sub_ps(period, _mm512_sub_ps(hi, lo)), gap);
+      const __m512 safe = _mm512_max_ps(_mm512_sub_ps(_mm512_min_ps(gap, other), slack), zero);
+      return _mm512_mul_ps(w2, _mm512_mul_ps(safe, safe));
+    }
+    DUET_KD_AVX512_TARGET static void pairBounds(const KdTree& t, std::uint32_t pair, const FloatQuery& fq,
+                                                 float& bl, float& br) {
+      const __m512 q = _mm512_loadu_ps(fq.q.data());
+      const __m512 period = _mm512_loadu_ps(t.periodf_.data());
+      const __m512 slack = _mm512_loadu_ps(fq.slack.data());
+      const __m512 w2 = _mm512_loadu_ps(t.w2f_.data());
+      const __m512 a = boxTerms(t.boxes_[pair], q, period, slack, w2);
+      const __m512 b = boxTerms(t.boxes_[pair + 1], q, period, slack, w2);
+      // Both horizontal sums at once: 128-bit quarters (a0 + a2, a1 + a3, b0 + b2, b1 + b3), then within them.
+      __m512 s = _mm512_add_ps(_mm512_shuffle_f32x4(a, b, 0x44), _mm512_shuffle_f32x4(a, b, 0xEE));
+      s = _mm512_add_ps(s, _mm512_shuffle_f32x4(s, s, 0xB1));
+      s = _mm512_add_ps(s, _mm512_permute_ps(s, 0x4E));
+      s = _mm512_add_ps(s, _mm512_permute_ps(s, 0xB1));
+      bl = _mm512_cvtss_f32(s);
+      br = _mm512_cvtss_f32(_mm512_shuffle_f32x4(s, s, 0x02));
+    }
+    DUET_KD_AVX512_TARGET static std::uint32_t leafBounds(const KdTree& t, const LeafBlock& block,
+                                                          std::uint32_t count, const FloatQuery& fq, float thr,
+                                                          float* lb) {
+      const __m512 zero = _mm512_setzero_ps();
+      const __m512 limit = _mm512_set1_ps(thr);
+      __m512 acc = zero;
+      const int half = t.dim_ / 2;
+      for (int j = 0; j < t.dim_; ++j) {
+        if (j == half && _mm512_cmp_ps_mask(acc, limit, _CMP_LE_OQ) == 0) return 0;
+        const auto u = static_cast<std::size_t>(j);
+        const __m512 c = _mm512_load_ps(block.coords.data() + u * kLeafCapacity);
+        __m512 d = _mm512_abs_ps(_mm512_sub_ps(c, _mm512_set1_ps(fq.q[u])));
+        if (t.periodf_[u] < kInfF) d = _mm512_min_ps(d, _mm512_sub_ps(_mm512_set1_ps(t.periodf_[u]), d));
+        const __m512 e = _mm512_max_ps(_mm512_sub_ps(d, _mm512_set1_ps(fq.slack[u])), zero);
+        acc = _mm512_add_ps(acc, _mm512_mul_ps(_mm512_set1_ps(t.w2f_[u]), _mm512_mul_ps(e, e)));
+      }
+      _mm512_storeu_ps(lb, acc);
+      const std::uint32_t slots = count >= 32U ? 0xFFFFFFFFU : (1U << count) - 1U;
+      return static_cast<std::uint32_t>(_mm512_cmp_ps_mask(acc, limit, _CMP_LE_OQ)) & slots;
+    }
+  };
+#endif
+
+  template <class Kernel, class ResultSet>
+  DUET_KD_ALWAYS_INLINE static void run(const KdTree& t, const double* qn, ResultSet& results) {
+    FloatQuery fq;
+    t.prepareQuery(qn, fq);
+    float thr = t.threshold(results.worst(), fq);
+    struct Pending {
+      std::uint32_t node;
+      float bound;
+    };
+    std::array<Pending, kMaxDepth + 1> stack;
+    std::size_t sp = 0;
+    std::uint32_t id = t.root_;
+    for (;;) {
+      bool reached = true;  // false: the descent was pruned before a leaf
+      while (t.nodes_[id].children != kNone) {
+        const Node& n = t.nodes_[id];
+        const std::uint32_t l = n.children;
+        float bl = 0.0F;
+        float br = 0.0F;
+        if (fq.usable) Kernel::pairBounds(t, l, fq, bl, br);
+        // Equal bounds (typically both 0: q inside both boxes): the split plane decides.
+        const bool left_first = bl < br || (bl == br && t.splitKey(id, qn[n.split_dim]) < n.split_value);
+        const float b_near = left_first ? bl : br;
+        const float b_far = left_first ? br : bl;
+        if (!(b_far > thr)) {
+          require(sp < stack.size(), "depth bound exceeded on query");
+          stack[sp++] = {left_first ? l + 1 : l, b_far};
+        }
+        if (b_near > thr) {
+          reached = false;
+          break;
+        }
+        id = left_first ? l : l + 1;
+      }
+      if (reached) {
+        const Node& n = t.nodes_[id];
+        const LeafBlock& b = t.blocks_[n.block];
+        std::array<float, kLeafCapacity> lb;
+        std::uint32_t mask = 0;
+        if (fq.usable) {
+          mask = Kernel::leafBounds(t, b, n.count, fq, thr, lb.data());
+        } else {
+          lb.fill(0.0F);
+          mask = (1U << n.count) - 1U;  // count <= kLeafCapacity < 32
+        }
+        for (; mask != 0; mask &= mask - 1U) {
+          const auto s = static_cast<std::size_t>(std::countr_zero(mask));
+          if (lb[s] > thr) continue;  // thr shrinks as results improve
           const std::uint32_t i = b.index[s];
-          const double d2 = exactSquaredDistance(i, qn);
+          const double d2 = t.exactSquaredDistance(i, qn);
           if (d2 <= results.worst() && d2 < kInf) {
             results.offer(i, d2);
-            thr = threshold(results.worst(), fq);
+            thr = t.threshold(results.worst(), fq);
           }
         }
       }
-    }
-    bool more = false;
-    while (sp > 0) {
-      const Pending p = stack[--sp];
-      if (!(p.bound > thr)) {
-        id = p.node;
-        more = true;
-        break;
+      bool more = false;
+      while (sp > 0) {
+        const Pending p = stack[--sp];
+        if (!(p.bound > thr)) {
+          id = p.node;
+          more = true;
+          break;
+        }
       }
+      if (!more) return;
     }
-    if (!more) return;
   }
+
+  template <class ResultSet>
+  static void portable(const KdTree& t, const double* qn, ResultSet& results) {
+    run<Portable>(t, qn, results);
+  }
+#if DUET_KD_AVX512
+  template <class ResultSet>
+  DUET_KD_AVX512_TARGET static void avx512(const KdTree& t, const double* qn, ResultSet& results) {
+    run<Avx512>(t, qn, results);
+  }
+#endif
+};
+
+template <class ResultSet>
+void KdTree::search(const double* qn, ResultSet& results) const {
+  if (root_ == kNone) return;
+#if DUET_KD_AVX512
+  if (kernel_ == NeighborKernel::kAvx512) {
+    Search::avx512(*this, qn, results);
+    return;
+  }
+#endif
+  Search::portable(*this, qn, results);
 }
 
 Neighbor KdTree::nearest(const Eigen::Ref<const Eigen::VectorXd>& q) const {

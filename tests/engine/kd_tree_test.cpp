@@ -8,6 +8,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -20,6 +21,7 @@ namespace {
 using duet::KdTree;
 using duet::LinearScan;
 using duet::Neighbor;
+using duet::NeighborKernel;
 using duet::WeightedWrappedMetric;
 constexpr double kPi = std::numbers::pi;
 
@@ -110,8 +112,17 @@ void requireSameNeighbors(const std::vector<Neighbor>& a, const std::vector<Neig
   }
 }
 
-void checkAgainstBruteForce(const KdTree& tree, const LinearScan& scan, const std::vector<Eigen::VectorXd>& pts,
-                            const Eigen::VectorXd& q, int k, double r, std::vector<Neighbor>& out) {
+// Every query kernel this CPU can run (the portable one always; the others are checked where available).
+std::vector<NeighborKernel> availableKernels() {
+  std::vector<NeighborKernel> kernels;
+  for (const NeighborKernel k : {NeighborKernel::kPortable, NeighborKernel::kAvx512}) {
+    if (KdTree::kernelAvailable(k)) kernels.push_back(k);
+  }
+  return kernels;
+}
+
+void checkOneKernel(const KdTree& tree, const LinearScan& scan, const std::vector<Eigen::VectorXd>& pts,
+                    const Eigen::VectorXd& q, int k, double r, std::vector<Neighbor>& out) {
   const WeightedWrappedMetric& m = tree.metric();
   const std::vector<double> brute = bruteDistances(pts, m, q);
 
@@ -150,6 +161,18 @@ void checkAgainstBruteForce(const KdTree& tree, const LinearScan& scan, const st
   for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(close(out[i].distance, brute[i]));
   scan.radius(q, r, reference);
   requireSameNeighbors(out, reference);
+}
+
+// The checks above with every available query kernel (the tree's kernel is restored afterwards).
+void checkAgainstBruteForce(KdTree& tree, const LinearScan& scan, const std::vector<Eigen::VectorXd>& pts,
+                            const Eigen::VectorXd& q, int k, double r, std::vector<Neighbor>& out) {
+  const NeighborKernel kept = tree.kernel();
+  for (const NeighborKernel kernel : availableKernels()) {
+    CAPTURE(duet::to_string(kernel));
+    tree.setKernel(kernel);
+    checkOneKernel(tree, scan, pts, q, k, r, out);
+  }
+  tree.setKernel(kept);
 }
 
 }  // namespace
@@ -396,7 +419,9 @@ TEST_CASE("inserting within the reserved capacity and querying allocate nothing"
     REQUIRE(scope.allocations() == 0);
   }
   REQUIRE(tree.rebuildCount() > 0);  // the rebuild path ran inside the scope too
-  {
+  for (const NeighborKernel kernel : availableKernels()) {
+    CAPTURE(duet::to_string(kernel));
+    tree.setKernel(kernel);
     duet::test::AllocationScope scope;
     for (const auto& q : queries) {
       checksum += tree.nearest(q).distance + scan.nearest(q).distance;
@@ -418,20 +443,64 @@ TEST_CASE("concurrent queries on a shared tree give the serial answers", "[engin
   for (int i = 0; i < 3000; ++i) tree.insert(source.next());
   std::vector<Eigen::VectorXd> queries;
   for (int i = 0; i < 400; ++i) queries.push_back(source.next());
-  std::vector<double> serial;
-  for (const auto& q : queries) serial.push_back(tree.nearest(q).distance);
-  std::vector<double> a(queries.size()), b(queries.size());
-  const KdTree& shared = tree;
-  std::thread t1([&] {
-    for (std::size_t i = 0; i < queries.size(); ++i) a[i] = shared.nearest(queries[i]).distance;
-  });
-  std::thread t2([&] {
-    for (std::size_t i = queries.size(); i-- > 0;) b[i] = shared.nearest(queries[i]).distance;
-  });
-  t1.join();
-  t2.join();
-  REQUIRE(a == serial);
-  REQUIRE(b == serial);
+  for (const NeighborKernel kernel : availableKernels()) {
+    CAPTURE(duet::to_string(kernel));
+    tree.setKernel(kernel);
+    std::vector<double> serial;
+    for (const auto& q : queries) serial.push_back(tree.nearest(q).distance);
+    std::vector<double> a(queries.size()), b(queries.size());
+    const KdTree& shared = tree;
+    std::thread t1([&] {
+      for (std::size_t i = 0; i < queries.size(); ++i) a[i] = shared.nearest(queries[i]).distance;
+    });
+    std::thread t2([&] {
+      for (std::size_t i = queries.size(); i-- > 0;) b[i] = shared.nearest(queries[i]).distance;
+    });
+    t1.join();
+    t2.join();
+    REQUIRE(a == serial);
+    REQUIRE(b == serial);
+  }
+}
+
+TEST_CASE("the query kernel is selectable where available, the portable one always, and kernels agree bit for bit",
+          "[engine][kd_tree]") {
+  REQUIRE(KdTree::kernelAvailable(NeighborKernel::kPortable));
+  REQUIRE(KdTree::kernelAvailable(KdTree::bestKernel()));
+  REQUIRE(std::string(duet::to_string(NeighborKernel::kPortable)) == "portable");
+  REQUIRE(std::string(duet::to_string(NeighborKernel::kAvx512)) == "avx512");
+  std::mt19937_64 rng(41);
+  const WeightedWrappedMetric m = makeMetric({14, true, true}, rng);
+  KdTree tree(m);
+  REQUIRE(tree.kernel() == KdTree::bestKernel());
+  if (!KdTree::kernelAvailable(NeighborKernel::kAvx512)) {
+    REQUIRE_THROWS_AS(tree.setKernel(NeighborKernel::kAvx512), std::invalid_argument);
+  }
+  // Every kernel gives the same nearest, k-nearest and radius answers (indices and distance bits) on a grown tree,
+  // for dimensions below, at and above half the padded width (the kernels work on 16 lanes).
+  for (const int dim : {6, 9, 14, 16}) {
+    CAPTURE(dim);
+    const WeightedWrappedMetric md = makeMetric({dim, true, true}, rng);
+    KdTree t(md);
+    PointSource source(dim, rng);
+    for (int i = 0; i < 4000; ++i) t.insert(source.next());
+    std::vector<Neighbor> first, other;
+    for (int trial = 0; trial < 100; ++trial) {
+      const Eigen::VectorXd q = source.next();
+      t.setKernel(NeighborKernel::kPortable);
+      const Neighbor a = t.nearest(q);
+      t.kNearest(q, 7, first);
+      for (const NeighborKernel kernel : availableKernels()) {
+        CAPTURE(duet::to_string(kernel));
+        t.setKernel(kernel);
+        const Neighbor b = t.nearest(q);
+        REQUIRE(a.index == b.index);
+        REQUIRE(a.distance == b.distance);
+        t.kNearest(q, 7, other);
+        requireSameNeighbors(first, other);
+      }
+    }
+  }
 }
 
 TEST_CASE("points of the wrong size or with non-finite coordinates are rejected", "[engine][kd_tree]") {

@@ -26,6 +26,14 @@ struct Neighbor {
   double distance = 0.0;
 };
 
+/// Instruction set of KdTree's float first pass (the answers never depend on it: the exact re-check decides).
+enum class NeighborKernel {
+  kPortable,  ///< the build's baseline vector code (SSE2 on x86-64); always available
+  kAvx512,    ///< 512-bit kernels, compiled for AVX-512F and selected at run time on CPUs that have it
+};
+/// Name of a kernel ("portable", "avx512").
+[[nodiscard]] const char* to_string(NeighborKernel kernel);
+
 /// Brute-force search over all stored points: blocks of 16 points in structure-of-arrays layout (wrapped
 /// coordinates normalised to (-π, π]), scanned with vector code, a block abandoned when its partial sums over half
 /// of the dimensions already exceed the best distance. The reference for KdTree and its benchmark baseline.
@@ -136,6 +144,16 @@ class KdTree {
   /// Number of subtree rebuilds done by the balance rule since construction or clear().
   [[nodiscard]] std::size_t rebuildCount() const { return rebuilds_; }
 
+  /// The fastest query kernel this build provides and this CPU supports (detected once, at run time).
+  [[nodiscard]] static NeighborKernel bestKernel();
+  /// True if `kernel` can run here (kPortable always; kAvx512 on x86-64 builds with GCC/clang, AVX-512F CPUs).
+  [[nodiscard]] static bool kernelAvailable(NeighborKernel kernel);
+  /// Selects the query kernel (default: bestKernel()); std::invalid_argument if !kernelAvailable(kernel). Answers
+  /// are identical for every kernel; for tests and benchmarks.
+  void setKernel(NeighborKernel kernel);
+  /// The query kernel in use.
+  [[nodiscard]] NeighborKernel kernel() const { return kernel_; }
+
   /// The stored point nearest to q; {kNoNeighbor, +inf} if empty. Exact; ties: the lowest index wins (the same
   /// index and distance, bit for bit, as LinearScan::nearest). No allocation.
   [[nodiscard]] Neighbor nearest(const Eigen::Ref<const Eigen::VectorXd>& q) const;
@@ -207,6 +225,7 @@ class KdTree {
   }
   template <class ResultSet>
   void search(const double* qn, ResultSet& results) const;
+  struct Search;  // the search loop and its kernels (kd_tree.cpp)
 
   WeightedWrappedMetric metric_;
   int dim_;
@@ -230,6 +249,7 @@ class KdTree {
   std::uint32_t root_ = kNone;
   std::size_t size_ = 0;
   std::size_t rebuilds_ = 0;
+  NeighborKernel kernel_ = NeighborKernel::kPortable;
 };
 
 }  // namespace duet
