@@ -831,29 +831,61 @@ struct KdTree::Search {
       bl = _mm512_cvtss_f32(s);
       br = _mm512_cvtss_f32(_mm512_shuffle_f32x4(s, s, 0x02));
     }
+    // Bit s: slot s's accumulated bound is <= limit.
+    DUET_KD_AVX512_TARGET static std::uint32_t below(const __m512* acc, int groups, __m512 limit) {
+      std::uint32_t m = 0;
+      for (int g = 0; g < groups; ++g) {
+        m |= static_cast<std::uint32_t>(_mm512_cmp_ps_mask(acc[g], limit, _CMP_LE_OQ)) << (16 * g);
+      }
+      return m;
+    }
     DUET_KD_AVX512_TARGET static std::uint32_t leafBounds(const KdTree& t, const LeafBlock& block,
                                                           std::uint32_t count, const FloatQuery& fq, float thr,
                                                           float* lb) {
+      // kLeafCapacity / 16 independent 16-lane accumulators (one per group of slots).
+      constexpr int kGroups = kLeafCapacity / 16;
+      static_assert(kLeafCapacity % 16 == 0 && kLeafCapacity <= 32, "the AVX-512 leaf kernel needs 16 or 32 slots");
       const __m512 zero = _mm512_setzero_ps();
       const __m512 limit = _mm512_set1_ps(thr);
-      __m512 acc = zero;
+      __m512 acc[kGroups];  // NOLINT(*-avoid-c-arrays): std::array drops the vector type's attributes
+      for (int g = 0; g < kGroups; ++g) acc[g] = zero;
       const int half = t.dim_ / 2;
       for (int j = 0; j < t.dim_; ++j) {
-        if (j == half && _mm512_cmp_ps_mask(acc, limit, _CMP_LE_OQ) == 0) return 0;
+        if (j == half && below(acc, kGroups, limit) == 0) return 0;
         const auto u = static_cast<std::size_t>(j);
-        const __m512 c = _mm512_load_ps(block.coords.data() + u * kLeafCapacity);
-        __m512 d = _mm512_abs_ps(_mm512_sub_ps(c, _mm512_set1_ps(fq.q[u])));
-        if (t.periodf_[u] < kInfF) d = _mm512_min_ps(d, _mm512_sub_ps(_mm512_set1_ps(t.periodf_[u]), d));
-        const __m512 e = _mm512_max_ps(_mm512_sub_ps(d, _mm512_set1_ps(fq.slack[u])), zero);
-        acc = _mm512_add_ps(acc, _mm512_mul_ps(_mm512_set1_ps(t.w2f_[u]), _mm512_mul_ps(e, e)));
+        const __m512 qj = _mm512_set1_ps(fq.q[u]);
+        const __m512 sj = _mm512_set1_ps(fq.slack[u]);
+        const __m512 wj = _mm512_set1_ps(t.w2f_[u]);
+        const bool wraps = t.periodf_[u] < kInfF;
+        const __m512 pj = _mm512_set1_ps(t.periodf_[u]);
+        for (int g = 0; g < kGroups; ++g) {
+          const __m512 c = _mm512_load_ps(block.coords.data() + u * kLeafCapacity + 16 * static_cast<std::size_t>(g));
+          __m512 d = _mm512_abs_ps(_mm512_sub_ps(c, qj));
+          if (wraps) d = _mm512_min_ps(d, _mm512_sub_ps(pj, d));
+          const __m512 e = _mm512_max_ps(_mm512_sub_ps(d, sj), zero);
+          __m512& a = acc[g];
+          a = _mm512_add_ps(a, _mm512_mul_ps(wj, _mm512_mul_ps(e, e)));
+        }
       }
-      _mm512_storeu_ps(lb, acc);
+      for (int g = 0; g < kGroups; ++g) _mm512_storeu_ps(lb + 16 * g, acc[g]);
       const std::uint32_t slots = count >= 32U ? 0xFFFFFFFFU : (1U << count) - 1U;
-      return static_cast<std::uint32_t>(_mm512_cmp_ps_mask(acc, limit, _CMP_LE_OQ)) & slots;
+      return below(acc, kGroups, limit) & slots;
     }
   };
 #endif
 
+  // Routing side of the query at internal node n: true if it goes left (as splitKey, inlined).
+  static bool queryGoesLeft(const Node& n, const double* qn) {
+    const double x = qn[n.split_dim];
+    return (n.split_frame != 0 && x < 0.0 ? x + kTwoPi : x) < n.split_value;
+  }
+
+  // Depth-first branch and bound: at an internal node both child boxes are bounded in one kernel call; the
+  // descent continues into the nearer child (ties: the query's side of the split plane) and the farther one is
+  // pushed if it can still hold a point <= thr; popped entries are re-checked against the current thr. The
+  // descent step is branch-free apart from the prune test (the push is written always and kept by moving the
+  // stack pointer). Correctness never depends on the order: a node is skipped only when its float bound exceeds
+  // thr.
   template <class Kernel, class ResultSet>
   DUET_KD_ALWAYS_INLINE static void run(const KdTree& t, const double* qn, ResultSet& results) {
     FloatQuery fq;
@@ -863,7 +895,7 @@ struct KdTree::Search {
       std::uint32_t node;
       float bound;
     };
-    std::array<Pending, kMaxDepth + 1> stack;
+    std::array<Pending, kMaxDepth + 2> stack;  // one push per level, plus the slot written ahead
     std::size_t sp = 0;
     std::uint32_t id = t.root_;
     for (;;) {
@@ -875,18 +907,18 @@ struct KdTree::Search {
         float br = 0.0F;
         if (fq.usable) Kernel::pairBounds(t, l, fq, bl, br);
         // Equal bounds (typically both 0: q inside both boxes): the split plane decides.
-        const bool left_first = bl < br || (bl == br && t.splitKey(id, qn[n.split_dim]) < n.split_value);
-        const float b_near = left_first ? bl : br;
-        const float b_far = left_first ? br : bl;
-        if (!(b_far > thr)) {
-          require(sp < stack.size(), "depth bound exceeded on query");
-          stack[sp++] = {left_first ? l + 1 : l, b_far};
-        }
+        const bool right_first = br < bl || (bl == br && !queryGoesLeft(n, qn));
+        const float b_near = std::min(bl, br);
+        const float b_far = std::max(bl, br);
+        const auto first = static_cast<std::uint32_t>(right_first);
+        require(sp + 1 < stack.size(), "depth bound exceeded on query");
+        stack[sp] = {l + 1U - first, b_far};
+        sp += static_cast<std::size_t>(!(b_far > thr));
         if (b_near > thr) {
           reached = false;
           break;
         }
-        id = left_first ? l : l + 1;
+        id = l + first;
       }
       if (reached) {
         const Node& n = t.nodes_[id];
@@ -897,7 +929,7 @@ struct KdTree::Search {
           mask = Kernel::leafBounds(t, b, n.count, fq, thr, lb.data());
         } else {
           lb.fill(0.0F);
-          mask = (1U << n.count) - 1U;  // count <= kLeafCapacity < 32
+          mask = n.count >= 32U ? 0xFFFFFFFFU : (1U << n.count) - 1U;  // count <= kLeafCapacity <= 32
         }
         for (; mask != 0; mask &= mask - 1U) {
           const auto s = static_cast<std::size_t>(std::countr_zero(mask));
