@@ -325,7 +325,10 @@ bool KdTree::kernelAvailable(NeighborKernel kernel) {
     case NeighborKernel::kAvx512:
 #if DUET_KD_AVX512
     {
-      static const bool kHas = __builtin_cpu_supports("avx512f") != 0;
+      static const bool kHas = [] {
+        __builtin_cpu_init();  // also valid before static constructors have run
+        return __builtin_cpu_supports("avx512f") != 0;
+      }();
       return kHas;
     }
 #else
