@@ -99,6 +99,9 @@ class LinearScan {
 ///   margin for every rounding error (docs/nearest_neighbor.md), and only points whose float bound does not
 ///   exclude them get their exact double distance, computed from the stored originals exactly as LinearScan does.
 ///   Results (indices and distances) are therefore bit-identical to LinearScan's.
+/// - Query kernels: the float pass runs either portable vector code or, selected at run time on CPUs with
+///   AVX-512F (GCC/clang on x86-64), 512-bit kernels (one register per 16-lane box or leaf row); see
+///   NeighborKernel. The exact re-check is shared, so the answers do not depend on the kernel.
 /// - Scapegoat balance: after an insertion the highest subtree whose larger child holds more than kBalance of its
 ///   points (subtrees of >= kMinBalancedSize points) is rebuilt by medians, so depth stays O(log n) for any
 ///   insertion order (a planner inserting along straight edges would otherwise grow chains).
