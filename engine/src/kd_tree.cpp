@@ -794,7 +794,10 @@ DUET_KD_NOINLINE double KdTree::exactSquaredDistance(std::uint32_t index, const 
 // result, so every kernel returns LinearScan's bits.
 struct KdTree::Search {
   struct Portable {
-    static void pairBounds(const KdTree& t, std::uint32_t pair, const FloatQuery& fq, float& bl, float& br) {
+    struct Context {};
+    static Context context(const KdTree& /*t*/, const FloatQuery& /*fq*/) { return {}; }
+    static void pairBounds(const KdTree& t, const Context& /*ctx*/, std::uint32_t pair, const FloatQuery& fq,
+                           float& bl, float& br) {
       bl = t.boxBound(t.boxes_[pair], fq);
       br = t.boxBound(t.boxes_[pair + 1], fq);
     }
@@ -818,14 +821,18 @@ struct KdTree::Search {
       const __m512 safe = _mm512_max_ps(_mm512_sub_ps(_mm512_min_ps(gap, other), slack), zero);
       return _mm512_mul_ps(w2, _mm512_mul_ps(safe, safe));
     }
-    DUET_KD_AVX512_TARGET static void pairBounds(const KdTree& t, std::uint32_t pair, const FloatQuery& fq,
-                                                 float& bl, float& br) {
-      const __m512 q = _mm512_loadu_ps(fq.q.data());
-      const __m512 period = _mm512_loadu_ps(t.periodf_.data());
-      const __m512 slack = _mm512_loadu_ps(fq.slack.data());
-      const __m512 w2 = _mm512_loadu_ps(t.w2f_.data());
-      const __m512 a = boxTerms(t.boxes_[pair], q, period, slack, w2);
-      const __m512 b = boxTerms(t.boxes_[pair + 1], q, period, slack, w2);
+    // The query's vectors, loaded once per query.
+    struct Context {
+      __m512 q, period, slack, w2;
+    };
+    DUET_KD_AVX512_TARGET static Context context(const KdTree& t, const FloatQuery& fq) {
+      return {_mm512_loadu_ps(fq.q.data()), _mm512_loadu_ps(t.periodf_.data()), _mm512_loadu_ps(fq.slack.data()),
+              _mm512_loadu_ps(t.w2f_.data())};
+    }
+    DUET_KD_AVX512_TARGET static void pairBounds(const KdTree& t, const Context& ctx, std::uint32_t pair,
+                                                 const FloatQuery& /*fq*/, float& bl, float& br) {
+      const __m512 a = boxTerms(t.boxes_[pair], ctx.q, ctx.period, ctx.slack, ctx.w2);
+      const __m512 b = boxTerms(t.boxes_[pair + 1], ctx.q, ctx.period, ctx.slack, ctx.w2);
       // Both horizontal sums at once: 128-bit quarters (a0 + a2, a1 + a3, b0 + b2, b1 + b3), then within them.
       __m512 s = _mm512_add_ps(_mm512_shuffle_f32x4(a, b, 0x44), _mm512_shuffle_f32x4(a, b, 0xEE));
       s = _mm512_add_ps(s, _mm512_shuffle_f32x4(s, s, 0xB1));
@@ -894,6 +901,7 @@ struct KdTree::Search {
     FloatQuery fq;
     t.prepareQuery(qn, fq);
     float thr = t.threshold(results.worst(), fq);
+    const typename Kernel::Context ctx = Kernel::context(t, fq);
     struct Pending {
       std::uint32_t node;
       float bound;
@@ -908,7 +916,7 @@ struct KdTree::Search {
         const std::uint32_t l = n.children;
         float bl = 0.0F;
         float br = 0.0F;
-        if (fq.usable) Kernel::pairBounds(t, l, fq, bl, br);
+        if (fq.usable) Kernel::pairBounds(t, ctx, l, fq, bl, br);
         // Equal bounds (typically both 0: q inside both boxes): the split plane decides.
         const bool right_first = br < bl || (bl == br && !queryGoesLeft(n, qn));
         const float b_near = std::min(bl, br);
