@@ -391,10 +391,10 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
     return false;
   };
   // One round of samples: valid states drawn uniformly from the informed set of diameter factor * dist.
-  auto draw = [&](double factor) {
+  auto draw = [&](double factor, int count) {
     const double c = factor * dist, a = 0.5 * c, b = 0.5 * std::sqrt(std::max(0.0, c * c - dist * dist));
-    const std::size_t wanted = V.size() + static_cast<std::size_t>(s.samples);
-    const long max_attempts = stats.attempts + static_cast<long>(s.samples) * s.attempts_per_sample;
+    const std::size_t wanted = V.size() + static_cast<std::size_t>(count);
+    const long max_attempts = stats.attempts + static_cast<long>(count) * s.attempts_per_sample;
     while (V.size() < wanted && stats.attempts < max_attempts) {
       if ((stats.attempts & 63) == 0 && out_of_time()) break;
       ++stats.attempts;
@@ -433,7 +433,7 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
       C.emplace_back();
       costCoordinates(sys, iiwa, q, C.back());
     }
-    stats.samples = static_cast<int>(V.size()) - 2;
+    stats.samples = static_cast<int>(V.size()) - 2 - stats.path_vertices;
   };
   // Lazy A* over the roadmap (g, h, parent, parent_edge sized to it): the cheapest route over edges not refused
   // (edges at vertices marked in `avoid` cost alternative_penalty times more); its unchecked edges are checked
@@ -500,6 +500,52 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
       if (holds) return RouteSearchStatus::kImproved;
     }
   };
+  // The roadmap over V: k-nearest under the cost (symmetric: an edge of either end's neighbourhood), with the
+  // checks made so far; sizes the search arrays.
+  auto build_graph = [&] {
+  // k-nearest graph under the cost (symmetric: an edge of either end's neighbourhood).
+  const int M = static_cast<int>(V.size());
+  KdTree tree(metric);
+  tree.reserve(static_cast<std::size_t>(M));
+  for (int i = 0; i < M; ++i) tree.insert(C[static_cast<std::size_t>(i)]);
+  adj.assign(static_cast<std::size_t>(M), {});
+  stats.edges = 0;
+  auto add = [&](int i, int j, double w) {
+    for (const Edge& e : adj[static_cast<std::size_t>(i)])
+      if (e.to == j) return;
+    Edge e;
+    e.to = j;
+    e.cost = w;
+    adj[static_cast<std::size_t>(i)].push_back(e);
+    ++stats.edges;
+  };
+  for (int i = 0; i < M; ++i) {
+    tree.kNearest(C[static_cast<std::size_t>(i)], s.neighbors + 1, near);
+    for (const Neighbor& nb : near) {
+      const int j = static_cast<int>(nb.index);
+      if (j == i) continue;
+      add(i, j, nb.distance);
+      add(j, i, nb.distance);
+    }
+  }
+  // Edge checks of earlier rounds (the lists are small: a linear lookup per vertex pair).
+  // The checks made so far (stored path stretches included) give those edges their true cost.
+  for (std::size_t k = 0; k < checked_pairs.size(); ++k) {
+    const auto [i, j] = checked_pairs[k];
+    add(i, j, 0.0);  // present already unless a path stretch between states that are not neighbours
+    for (Edge& e : adj[static_cast<std::size_t>(i)]) {
+      if (e.to != j) continue;
+      e.record = static_cast<int>(k);
+      if (checked[k].reached) e.cost = checked[k].cost;
+    }
+  }
+  g.assign(static_cast<std::size_t>(M), 0.0);
+  h.resize(static_cast<std::size_t>(M));
+  parent.assign(static_cast<std::size_t>(M), -1);
+  parent_edge.assign(static_cast<std::size_t>(M), -1);
+  avoid.resize(static_cast<std::size_t>(M), 0);
+  for (int i = 0; i < M; ++i) h[static_cast<std::size_t>(i)] = metric.distance(C[static_cast<std::size_t>(i)], C[1]);
+  };
   RouteSearchStatus result = RouteSearchStatus::kNoRoute;
   double factor = std::min(s.informed_factor, c_max / dist);
   // Rounds of samples in growing informed sets; when none holds a route, a last search with the input path
@@ -514,56 +560,14 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
     } else {
       ++stats.rounds;
       stats.factor = factor;
-      draw(factor);
+      draw(factor, s.samples);
     }
     const auto t_sampled = Clock::now();
     stats.time_sampling += seconds(t_round, t_sampled);
 
-    // k-nearest graph under the cost (symmetric: an edge of either end's neighbourhood).
-    const int M = static_cast<int>(V.size());
-    KdTree tree(metric);
-    tree.reserve(static_cast<std::size_t>(M));
-    for (int i = 0; i < M; ++i) tree.insert(C[static_cast<std::size_t>(i)]);
-    adj.assign(static_cast<std::size_t>(M), {});
-    stats.edges = 0;
-    auto add = [&](int i, int j, double w) {
-      for (const Edge& e : adj[static_cast<std::size_t>(i)])
-        if (e.to == j) return;
-      Edge e;
-      e.to = j;
-      e.cost = w;
-      adj[static_cast<std::size_t>(i)].push_back(e);
-      ++stats.edges;
-    };
-    for (int i = 0; i < M; ++i) {
-      tree.kNearest(C[static_cast<std::size_t>(i)], s.neighbors + 1, near);
-      for (const Neighbor& nb : near) {
-        const int j = static_cast<int>(nb.index);
-        if (j == i) continue;
-        add(i, j, nb.distance);
-        add(j, i, nb.distance);
-      }
-    }
-    // Edge checks of earlier rounds (the lists are small: a linear lookup per vertex pair).
-    // The checks made so far (stored path stretches included) give those edges their true cost.
-    for (std::size_t k = 0; k < checked_pairs.size(); ++k) {
-      const auto [i, j] = checked_pairs[k];
-      add(i, j, 0.0);  // present already unless a path stretch between states that are not neighbours
-      for (Edge& e : adj[static_cast<std::size_t>(i)]) {
-        if (e.to != j) continue;
-        e.record = static_cast<int>(k);
-        if (checked[k].reached) e.cost = checked[k].cost;
-      }
-    }
+    build_graph();
     const auto t_graph = Clock::now();
     stats.time_graph += seconds(t_sampled, t_graph);
-
-    g.assign(static_cast<std::size_t>(M), 0.0);
-    h.resize(static_cast<std::size_t>(M));
-    parent.assign(static_cast<std::size_t>(M), -1);
-    parent_edge.assign(static_cast<std::size_t>(M), -1);
-    avoid.assign(static_cast<std::size_t>(M), 0);
-    for (int i = 0; i < M; ++i) h[static_cast<std::size_t>(i)] = metric.distance(C[static_cast<std::size_t>(i)], C[1]);
     result = lazy_search();
     stats.time_search += seconds(t_graph, Clock::now());
     if (result != RouteSearchStatus::kNoRoute || fallback || out_of_time()) break;
@@ -622,6 +626,14 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
   // Alternatives: routes that avoid the vertices of those found so far, each relaxed; the cheapest is kept.
   for (int alt = 1; alt < s.alternatives && budget_left(); ++alt) {
     for (std::size_t k = 1; k + 1 < route.size(); ++k) avoid[static_cast<std::size_t>(route[k])] = 1;
+    if (s.alternative_samples > 0) {  // fresh samples: another roadmap, not only other vertices of this one
+      const auto t_draw = Clock::now();
+      draw(stats.factor, s.alternative_samples);
+      const auto t_drawn = Clock::now();
+      stats.time_sampling += seconds(t_draw, t_drawn);
+      build_graph();
+      stats.time_graph += seconds(t_drawn, Clock::now());
+    }
     const auto t_alt = Clock::now();
     const RouteSearchStatus st = lazy_search();
     stats.time_search += seconds(t_alt, Clock::now());

@@ -253,3 +253,27 @@ TEST_CASE("the pipeline with route search verifies the iiwa shelves queries on t
   REQUIRE(r.route.status == RouteSearchStatus::kImproved);
   REQUIRE(r.times.route > 0.0);
 }
+
+TEST_CASE("alternatives with fresh samples grow the roadmap by alternative_samples each and keep the invariants") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, nullptr, 1, 61);
+  REQUIRE(!raws.empty());
+  SystemWorkspace ws(sys.world(), 8);
+  std::vector<VectorX> path = raws[0];
+  std::mt19937_64 rng(5);
+  RouteSearchSettings s = budget(PathCost::kArmAngle, 200, 3000);
+  s.alternatives = 3;
+  s.alternative_samples = 50;
+  const auto st = searchRoute(sys, swapped.get(), path, s, ws, rng);
+  INFO(to_string(st.status) << " samples " << st.samples << " rounds " << st.rounds << " alternatives " << st.alternatives);
+  REQUIRE(st.status == RouteSearchStatus::kImproved);
+  REQUIRE(st.alternatives >= 1);
+  // Each alternative drew its 50 first (the draw before an alternative that finds no route counts too).
+  REQUIRE(st.samples >= st.rounds * 200 + st.alternatives * 50);
+  REQUIRE(st.samples <= st.rounds * 200 + (st.alternatives + 1) * 50);
+  REQUIRE(st.alternatives_kept <= st.alternatives);
+  requireInvariants(sys, *swapped, raws[0], path, InterpolationSettings{});
+  REQUIRE(pathCost(sys, path, PathCost::kArmAngle) < st.initial_cost);
+}

@@ -100,6 +100,8 @@ struct RouteSearchSettings {
   /// ways apart: the roadmap's routes zigzag between samples.
   int alternatives = 3;
   double alternative_penalty = 3.0;
+  /// Valid states added to the roadmap before each alternative (from the last round's informed set).
+  int alternative_samples = 0;
 };
 
 /// Why searchRoute returned.
