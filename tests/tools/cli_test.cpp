@@ -222,9 +222,12 @@ TEST_CASE("duet plan with route search on the iiwa shelves verifies and reports 
   const nlohmann::json j = nlohmann::json::parse(jin);
   CHECK(j.at("status") == "verified");
   const auto& rs = j.at("route_search");
-  CHECK(rs.at("status") == "improved");
   CHECK(rs.at("cost") == "arm_angle");
   CHECK(rs.at("padded") == true);
-  CHECK(rs.at("cost_found").get<double>() < rs.at("initial_cost").get<double>());
+  // Route search has a 1 s wall-clock budget: under the sanitizers (kTimeScale > 1) it may run out first.
+  if (test::kTimeScale == 1.0 || rs.at("status") != "time_limit") {
+    CHECK(rs.at("status") == "improved");
+    CHECK(rs.at("cost_found").get<double>() < rs.at("initial_cost").get<double>());
+  }
   CHECK(j.at("times_s").at("route").get<double>() > 0.0);
 }
