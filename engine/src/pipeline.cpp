@@ -58,7 +58,7 @@ Pipeline::Pipeline(const Problem& problem, PipelineSettings settings)
       settings_(settings),
       ws_(problem.system->world(), settings.planner.seed),
       rng_(settings.planner.seed) {
-  if (settings_.route_search && settings_.route_clearance > 0.0) {
+  if ((settings_.route_search || settings_.tighten) && settings_.route_clearance > 0.0) {
     const double padding = problem.world->padding() + settings_.route_clearance;
     route_sys_ = problem.route_system && problem.route_system->world().padding() == padding
                      ? problem.route_system
@@ -303,7 +303,12 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
     ts.interpolation = is;
     ts.time_limit = settings_.shortcut_time_limit;
     ts.dense_shortcuts = settings_.shortcut_attempts;
-    const TighteningStats st = tightenPath(*problem_.system, dual(), path, ts, ws_, rng_);
+    // Taut like route search's routes: on the padded world too when both ends keep the clearance there.
+    const bool padded = route_sys_ && route_sys_->check(path.front(), *route_ws_) == StateStatus::kValid &&
+                        route_sys_->check(path.back(), *route_ws_) == StateStatus::kValid;
+    const TighteningStats st =
+        padded ? tightenPath(*route_sys_, dual() ? route_swapped_.get() : nullptr, path, ts, *route_ws_, rng_)
+               : tightenPath(*problem_.system, dual(), path, ts, ws_, rng_);
     return st.shortcuts + st.relaxations + st.removals;
   }
   return shortcut(path, is, settings_.segment_check_subdivisions > 1 ? &fine : nullptr, settings_.shortcut_attempts,

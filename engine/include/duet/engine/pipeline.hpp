@@ -32,10 +32,10 @@ struct PipelineSettings {
   /// sampler only (ignored in Cartesian mode); its interpolation is the planner's.
   bool route_search = false;
   RouteSearchSettings route;  ///< its interpolation and cost are set from `planner` and `cost`
-  /// Clearance (m) that route search keeps: it validates its states on a copy of the collision world padded
-  /// by this (Problem::route_system, or one the pipeline builds, ~12 ms), so that its taut routes do not graze
-  /// the obstacles where the retimed spline would then touch them. When the path's ends are closer than this
-  /// to something, route search validates on the problem's own world. 0: always the problem's own world.
+  /// Clearance (m) that route search and tightening keep: they validate their states on a copy of the
+  /// collision world padded by this (Problem::route_system, or one the pipeline builds, ~12 ms), so that their
+  /// taut paths do not graze the obstacles where the retimed spline would then touch them. When the path's ends
+  /// are closer than this to something, they validate on the problem's own world. 0: always the problem's own.
   double route_clearance = 0.002;
   /// The length that route search and shortcutting minimise (tightenPath always measures C-space). kArmAngle
   /// (iiwa followers only; others measure kCSpace) is Cohn et al.'s 8-D measure, the one IK-GCS optimises.
