@@ -132,9 +132,7 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) {
     rs.interpolation = settings_.planner.interpolation;
     rs.interpolation.mode = PredictorMode::kJoint;
     rs.cost = settings_.cost;
-    // On the padded world when both ends keep the clearance there.
-    const bool padded = route_sys_ && route_sys_->check(path.front(), *route_ws_) == StateStatus::kValid &&
-                        route_sys_->check(path.back(), *route_ws_) == StateStatus::kValid;
+    const bool padded = paddedEnds(path);
     if (padded)
       r.route = searchRoute(*route_sys_, dual() ? route_swapped_.get() : nullptr, path, rs, *route_ws_, rng_);
     else
@@ -292,6 +290,11 @@ void Pipeline::retimeSlowerIfOverLimits(const std::vector<VectorX>& path, Pipeli
   settings_.toppra = original;
 }
 
+bool Pipeline::paddedEnds(const std::vector<VectorX>& path) {
+  return route_sys_ && !path.empty() && route_sys_->check(path.front(), *route_ws_) == StateStatus::kValid &&
+         route_sys_->check(path.back(), *route_ws_) == StateStatus::kValid;
+}
+
 const BimanualSystem* Pipeline::dual() const { return settings_.planner.dual_chart ? swapped_.get() : nullptr; }
 
 int Pipeline::simplify(std::vector<VectorX>& path) {
@@ -303,9 +306,8 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
     ts.interpolation = is;
     ts.time_limit = settings_.shortcut_time_limit;
     ts.dense_shortcuts = settings_.shortcut_attempts;
-    // Taut like route search's routes: on the padded world too when both ends keep the clearance there.
-    const bool padded = route_sys_ && route_sys_->check(path.front(), *route_ws_) == StateStatus::kValid &&
-                        route_sys_->check(path.back(), *route_ws_) == StateStatus::kValid;
+    // Taut like route search's routes: on the padded world too when its ends allow.
+    const bool padded = paddedEnds(path);
     const TighteningStats st =
         padded ? tightenPath(*route_sys_, dual() ? route_swapped_.get() : nullptr, path, ts, *route_ws_, rng_)
                : tightenPath(*problem_.system, dual(), path, ts, ws_, rng_);

@@ -1,10 +1,10 @@
 #include "duet/engine/planner.hpp"
+#include "duet/engine/route_search.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-#include "duet/kinematics/ik_iiwa.hpp"
 #include "duet/kinematics/lie.hpp"
 #include "duet/kinematics/sampling.hpp"
 
@@ -504,25 +504,8 @@ double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path, s
 }
 
 double armAngleSpaceLength(const BimanualSystem& sys, const std::vector<VectorX>& path) {
-  const auto* iiwa = dynamic_cast<const IiwaIkSolver*>(&sys.followerIk());
-  if (iiwa == nullptr) return -1.0;
-  if (path.size() < 2) return 0.0;
-  const int nL = sys.leaderDof(), nF = sys.followerDof();
-  double len = 0.0;
-  double psi_prev = iiwa->psiAndBranchOf(path[0].tail(nF)).psi;
-  for (std::size_t k = 1; k < path.size(); ++k) {
-    const double psi = iiwa->psiAndBranchOf(path[k].tail(nF)).psi;
-    double s = 0.0;
-    for (int i = 0; i < nL; ++i) {
-      const double x = path[k][i] - path[k - 1][i];
-      const double d = sys.wraps(i) ? wrapAngle(x) : x;
-      s += d * d;
-    }
-    const double dpsi = wrapAngle(psi - psi_prev);
-    len += std::sqrt(s + dpsi * dpsi);
-    psi_prev = psi;
-  }
-  return len;
+  const CostMeter meter(sys, PathCost::kArmAngle);
+  return meter.cost() == PathCost::kArmAngle ? meter.length(path) : -1.0;
 }
 
 double pathLength(const BimanualSystem& sys, const std::vector<VectorX>& path) {

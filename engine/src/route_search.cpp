@@ -44,16 +44,6 @@ WeightedWrappedMetric costMetric(const BimanualSystem& sys, const IiwaIkSolver* 
   return WeightedWrappedMetric(Eigen::VectorXd::Ones(m), mask);
 }
 
-// Largest wrapped |a_i - b_i| over full states.
-double wrappedMaxAbs(const BimanualSystem& sys, const VectorX& a, const VectorX& b) {
-  double m = 0.0;
-  for (int i = 0; i < sys.dof(); ++i) {
-    const double x = b[i] - a[i];
-    m = std::max(m, std::abs(sys.wraps(i) ? wrapAngle(x) : x));
-  }
-  return m;
-}
-
 // An edge straight in the arm-angle chart: leader joints and the follower's arm angle linear, the follower
 // solved in closed form at that arm angle on the branch of `from`. Every state is checked (sys.check) and must
 // be continuous with its predecessor (continuousOnEitherChart, the pipeline's own test). Emits each state and
@@ -100,7 +90,7 @@ bool walkArmAngle(const BimanualSystem& sys, const IiwaIkSolver& iiwa, const Vec
     emit(q);
     prev = q;
   }
-  return wrappedMaxAbs(sys, prev, to) <= is.reach_tolerance;
+  return detail::wrappedMaxAbs(sys, prev, to) <= is.reach_tolerance;
 }
 
 // A route as corners joined by edges: edges[k] holds the states after corners[k] up to corners[k + 1] (its

@@ -148,6 +148,8 @@ class Pipeline {
 
  private:
   [[nodiscard]] const BimanualSystem* dual() const;  // the second chart when the planner walks both
+  // True when the padded world (route_clearance) exists and both ends of `path` keep its clearance.
+  bool paddedEnds(const std::vector<VectorX>& path);
   // The planner's interpolation in joint mode with its step divided by segment_check_subdivisions.
   [[nodiscard]] InterpolationSettings fineSettings() const;
   // True when every step first -> states[0] -> states[1] ... passes the fine segment check.
