@@ -143,6 +143,7 @@ nlohmann::json trajectoryJson(const Problem& problem, const PipelineResult& r, c
                        {"cost_found", r.route.cost_found},
                        {"samples", r.route.samples},
                        {"edge_checks", r.route.edge_checks},
+                       {"deformations", r.route.deform_moves},
                        {"rounds", r.route.rounds}};
   j["replans"] = r.replans;
   j["failed_attempts"] = r.failed_attempts;

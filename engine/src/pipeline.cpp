@@ -110,7 +110,7 @@ PipelineResult Pipeline::runOnce(const Endpoint& start, const Endpoint& goal, st
     return r;
   }
   std::vector<VectorX> path = plan.path;
-  PipelineResult r = process(std::move(path));
+  PipelineResult r = process(std::move(path), seed);
   r.plan = std::move(plan);
   r.raw_length = pathLength(*problem_.system, r.plan.path);
   r.times.plan = t_plan;
@@ -118,10 +118,12 @@ PipelineResult Pipeline::runOnce(const Endpoint& start, const Endpoint& goal, st
   return r;
 }
 
-PipelineResult Pipeline::process(std::vector<VectorX> path) {
+PipelineResult Pipeline::process(std::vector<VectorX> path) { return process(std::move(path), settings_.planner.seed); }
+
+PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) {
   PipelineResult r;
   const auto t0 = Clock::now();
-  rng_.seed(settings_.planner.seed);
+  rng_.seed(seed);  // a replanned attempt's own: its route search and shortcuts differ too
   const BimanualSystem& sys = *problem_.system;
   unwrapPath(sys, path);
   r.raw_length = pathLength(sys, path);
@@ -252,7 +254,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
       lp.path.front() = path[a];
       lp.path.back() = path[b];
       // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
-      (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit);
+      (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit, false);
       lp.path.erase(lp.path.begin());  // path[a] itself stays
       k = splice(path, a, b, lp.path);
       ++r.repairs;
@@ -313,8 +315,10 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
                : tightenPath(*problem_.system, dual(), path, ts, ws_, rng_);
     return st.shortcuts + st.relaxations + st.removals;
   }
+  // After route search, keep its clearance too: its taut routes rest on the padded world, and a shortcut made
+  // on the problem's own world grazed a shelf there (a collision at a 1 kHz sample that replanning repeated).
   return shortcut(path, is, settings_.segment_check_subdivisions > 1 ? &fine : nullptr, settings_.shortcut_attempts,
-                  settings_.shortcut_time_limit);
+                  settings_.shortcut_time_limit, settings_.route_search && paddedEnds(path));
 }
 
 InterpolationSettings Pipeline::fineSettings() const {
@@ -324,11 +328,15 @@ InterpolationSettings Pipeline::fineSettings() const {
   return fine;
 }
 
-bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine) {
+bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine,
+                         bool padded) {
   InterpolationCounters counters;
+  const BimanualSystem& sys = padded ? *route_sys_ : *problem_.system;
+  const BimanualSystem* swapped = dual() == nullptr ? nullptr : padded ? route_swapped_.get() : dual();
+  SystemWorkspace& ws = padded ? *route_ws_ : ws_;
   const VectorX* prev = &first;
   for (const VectorX& q : states) {
-    if (!interpolateDual(*problem_.system, dual(), *prev, q, 1.0, fine, ws_, counters, [](const VectorX&) {}).reached)
+    if (!interpolateDual(sys, swapped, *prev, q, 1.0, fine, ws, counters, [](const VectorX&) {}).reached)
       return false;
     prev = &q;
   }
@@ -336,8 +344,11 @@ bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& state
 }
 
 int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
-                       int attempts, double time_limit) {
+                       int attempts, double time_limit, bool padded) {
   const BimanualSystem& sys = *problem_.system;
+  const BimanualSystem& check_sys = padded ? *route_sys_ : sys;
+  const BimanualSystem* swapped = dual() == nullptr ? nullptr : padded ? route_swapped_.get() : dual();
+  SystemWorkspace& ws = padded ? *route_ws_ : ws_;
   const CostMeter meter(sys, settings_.cost);
   InterpolationCounters counters;
   const auto t0 = Clock::now();
@@ -351,7 +362,7 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
     if (i > j) std::swap(i, j);
     if (j - i < 2) continue;
     segment.clear();
-    const EdgeOutcome e = interpolateDual(sys, dual(), path[i], path[j], 1.0, is, ws_, counters,
+    const EdgeOutcome e = interpolateDual(check_sys, swapped, path[i], path[j], 1.0, is, ws, counters,
                                           [&](const VectorX& q) { segment.push_back(q); });
     if (!e.reached) continue;
     const double new_len = meter.distance(path[i], segment.front()) + meter.length(segment);
@@ -359,7 +370,7 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
     segment.back() = path[j];  // keep the waypoint exactly (equal within the reach tolerance)
     // A shortcut pulls the path taut against the obstacles, where the motion between two valid states can
     // graze one: its steps must also pass the fine segment check.
-    if (fine != nullptr && !stepsFree(path[i], segment, *fine)) continue;
+    if (fine != nullptr && !stepsFree(path[i], segment, *fine, padded)) continue;
     (void)splice(path, i, j, segment);
     ++accepted;
   }

@@ -105,79 +105,169 @@ double edgeCost(const CostMeter& meter, const VectorX& from, const std::vector<V
   return states.empty() ? 0.0 : meter.distance(from, states.front()) + meter.length(states);
 }
 
-// Shortens the chain within its way around the obstacles: greedy corner-to-corner shortcuts, then an elastic
-// band (each corner moved toward the nearest point of the chord of its neighbours, in the cost's coordinates,
+// Shortens a chain within its way around the obstacles, in the cost's coordinates. Band: greedy corner-to-corner
+// shortcuts, then an elastic band (each corner moved toward the nearest point of the chord of its neighbours,
 // with step halving; kept when both new edges hold and the cost drops), with every edge split at its middle
-// state when the band has settled.
+// state when the band has settled. Deformation: runs of corners shifted together (see deform).
 template <class BudgetLeft, class Walk, class Lift, class Coords>
-void relaxChain(Chain& c, const CostMeter& meter, const WeightedWrappedMetric& metric, const RouteSearchSettings& s,
-                BudgetLeft&& budget_left, Walk&& walk, Lift&& lift, RouteSearchStats& stats, Coords&& coords) {
-  std::vector<VectorX> e1, e2;
-  auto shortcut = [&] {
-    for (std::size_t i = 0; i + 2 < c.corners.size() && budget_left(); ++i) {
-      for (std::size_t j = c.corners.size() - 1; j >= i + 2 && budget_left(); --j) {
+class ChainRelaxer {
+ public:
+  ChainRelaxer(const CostMeter& meter, const WeightedWrappedMetric& metric, const RouteSearchSettings& s,
+               BudgetLeft& budget_left, Walk& walk, Lift& lift, Coords& coords, RouteSearchStats& stats)
+      : meter_(meter), metric_(metric), s_(s), budget_left_(budget_left), walk_(walk), lift_(lift), coords_(coords),
+        stats_(stats) {
+    while ((std::size_t{2} << max_log_width_) <= static_cast<std::size_t>(s.deform_max_half_width)) ++max_log_width_;
+  }
+
+  /// Shortcuts and the band, max_subdivisions times subdivided.
+  void band(Chain& c) {
+    shortcut(c, budget_left_);
+    for (int sub = 0;; ++sub) {
+      for (bool moved_any = true; moved_any && budget_left_();) {
+        moved_any = false;
+        for (std::size_t k = 1; k + 1 < c.corners.size() && budget_left_(); ++k) moved_any = relax(c, k, budget_left_) || moved_any;
+      }
+      shortcut(c, budget_left_);
+      if (sub >= s_.max_subdivisions || !budget_left_()) break;
+      subdivide(c);
+    }
+  }
+
+  /// Runs of corners (half-width h a power of two up to deform_max_half_width: 2h - 1 corners) shifted together
+  /// by a random vector tapered linearly to 0 at the run's ends (a band corner only moves toward its chord and
+  /// cannot slide along an obstacle), kept when every edge of the run holds and the cost drops, then the band at
+  /// the run's corners. The shift (deform_scale times half the run's cost) halves whenever fewer than 1 in 10 of
+  /// the last deform_patience tries were kept, down to deform_min_scale; at most deform_checks edge checks.
+  void deform(Chain& c, std::mt19937_64& rng) {
+    const int checks_end = stats_.edge_checks + s_.deform_checks;
+    auto left = [&] { return stats_.edge_checks < checks_end && budget_left_(); };
+    double scale = s_.deform_scale;
+    int since = 0, kept_since = 0;
+    while (left() && c.corners.size() >= 3 && scale >= s_.deform_min_scale) {
+      if (since >= s_.deform_patience) {
+        if (kept_since * 10 < since) scale *= 0.5;
+        since = kept_since = 0;
+      }
+      ++since;
+      const std::size_t nc = c.corners.size();
+      std::size_t half = 1;  // a power of two up to deform_max_half_width, uniformly
+      for (std::size_t r = pick_(rng, Pick::param_type(0, max_log_width_)); r > 0; --r) half *= 2;
+      const std::size_t centre = pick_(rng, Pick::param_type(1, nc - 2));
+      const std::size_t lo = centre > half ? centre - half + 1 : 1, hi = std::min(nc - 2, centre + half - 1);
+      double old = 0.0;
+      for (std::size_t k = lo - 1; k <= hi; ++k) old += c.cost[k];
+      coords_(c.corners[centre], cx_);
+      shift_.resize(cx_.size());
+      for (Eigen::Index i = 0; i < shift_.size(); ++i) shift_[i] = normal_(rng);
+      shift_ *= scale * old / (2.0 * shift_.norm());
+      ++stats_.deform_tried;
+      moved_corners_.clear();
+      bool ok = true;
+      for (std::size_t k = lo; k <= hi && ok; ++k) {
+        const double dk = static_cast<double>(k > centre ? k - centre : centre - k);
+        coords_(c.corners[k], ca_);
+        moved_ = ca_ + (1.0 - dk / static_cast<double>(half)) * shift_;
+        ok = lift_(moved_, c.corners[k], q_);
+        if (ok) moved_corners_.push_back(q_);
+      }
+      if (!ok) continue;
+      auto corner = [&](std::size_t k) -> const VectorX& {
+        return k < lo || k > hi ? c.corners[k] : moved_corners_[k - lo];
+      };
+      double estimate = 0.0;
+      for (std::size_t k = lo - 1; k <= hi; ++k) estimate += meter_.distance(corner(k), corner(k + 1));
+      if (estimate >= old - s_.min_gain) continue;
+      moved_edges_.resize(hi - lo + 2);
+      moved_cost_.resize(hi - lo + 2);
+      double total = 0.0;
+      std::size_t walked = 0;
+      for (std::size_t k = lo - 1; k <= hi && ok && left(); ++k, ++walked) {
+        std::vector<VectorX>& e = moved_edges_[k - lo + 1];
+        e.clear();
+        ok = walk_(corner(k), corner(k + 1), e);
+        if (!ok) break;
+        e.back() = corner(k + 1);
+        moved_cost_[k - lo + 1] = edgeCost(meter_, corner(k), e);
+        total += moved_cost_[k - lo + 1];
+        ok = k < hi || total < old - s_.min_gain;
+      }
+      if (!ok || walked != hi - lo + 2) continue;
+      for (std::size_t k = lo; k <= hi; ++k) c.corners[k] = moved_corners_[k - lo];
+      for (std::size_t k = lo - 1; k <= hi; ++k) {
+        std::swap(c.edges[k], moved_edges_[k - lo + 1]);
+        c.cost[k] = moved_cost_[k - lo + 1];
+      }
+      ++kept_since;
+      ++stats_.deform_moves;
+      for (std::size_t k = std::max<std::size_t>(lo - 1, 1); k <= std::min(hi + 1, nc - 2) && left(); ++k)
+        relax(c, k, left);
+    }
+    shortcut(c, left);
+  }
+
+ private:
+  using Pick = std::uniform_int_distribution<std::size_t>;
+
+  template <class Left>
+  void shortcut(Chain& c, Left&& left) {
+    for (std::size_t i = 0; i + 2 < c.corners.size() && left(); ++i) {
+      for (std::size_t j = c.corners.size() - 1; j >= i + 2 && left(); --j) {
         double old = 0.0;
         for (std::size_t k = i; k < j; ++k) old += c.cost[k];
-        if (meter.distance(c.corners[i], c.corners[j]) >= old - s.min_gain) continue;
-        e1.clear();
-        if (!walk(c.corners[i], c.corners[j], e1)) continue;
-        e1.back() = c.corners[j];
-        const double w = edgeCost(meter, c.corners[i], e1);
-        if (w >= old - s.min_gain) continue;
+        if (meter_.distance(c.corners[i], c.corners[j]) >= old - s_.min_gain) continue;
+        e1_.clear();
+        if (!walk_(c.corners[i], c.corners[j], e1_)) continue;
+        e1_.back() = c.corners[j];
+        const double w = edgeCost(meter_, c.corners[i], e1_);
+        if (w >= old - s_.min_gain) continue;
         c.corners.erase(c.corners.begin() + static_cast<long>(i) + 1, c.corners.begin() + static_cast<long>(j));
         c.edges.erase(c.edges.begin() + static_cast<long>(i) + 1, c.edges.begin() + static_cast<long>(j));
         c.cost.erase(c.cost.begin() + static_cast<long>(i) + 1, c.cost.begin() + static_cast<long>(j));
-        c.edges[i] = e1;
+        c.edges[i] = e1_;
         c.cost[i] = w;
-        ++stats.relax_shortcuts;
+        ++stats_.relax_shortcuts;
         break;
       }
     }
-  };
-  Eigen::VectorXd ca, cb, cx, dab, dax, moved;
-  VectorX q;
-  auto relax = [&](std::size_t k) {
-    coords(c.corners[k - 1], ca);
-    coords(c.corners[k + 1], cb);
-    coords(c.corners[k], cx);
-    dab.resize(ca.size());
-    dax.resize(ca.size());
-    metric.difference(ca, cb, dab);
-    metric.difference(ca, cx, dax);
-    const double ll = dab.squaredNorm();
-    const double t = ll > 0.0 ? std::clamp(dax.dot(dab) / ll, 0.0, 1.0) : 0.0;
+  }
+
+  template <class Left>
+  bool relax(Chain& c, std::size_t k, Left&& left) {
+    coords_(c.corners[k - 1], ca_);
+    coords_(c.corners[k + 1], cb_);
+    coords_(c.corners[k], cx_);
+    dab_.resize(ca_.size());
+    dax_.resize(ca_.size());
+    metric_.difference(ca_, cb_, dab_);
+    metric_.difference(ca_, cx_, dax_);
+    const double ll = dab_.squaredNorm();
+    const double t = ll > 0.0 ? std::clamp(dax_.dot(dab_) / ll, 0.0, 1.0) : 0.0;
     const double old = c.cost[k - 1] + c.cost[k];
-    for (double alpha = 1.0; alpha >= s.min_relax_step && budget_left(); alpha *= 0.5) {
-      moved = ca + dax + alpha * (t * dab - dax);
-      if (!lift(moved, c.corners[k], q)) continue;
-      if (meter.distance(c.corners[k - 1], q) + meter.distance(q, c.corners[k + 1]) >= old - s.min_gain) continue;
-      e1.clear();
-      e2.clear();
-      if (!walk(c.corners[k - 1], q, e1)) continue;
-      e1.back() = q;
-      if (!walk(q, c.corners[k + 1], e2)) continue;
-      e2.back() = c.corners[k + 1];
-      const double w1 = edgeCost(meter, c.corners[k - 1], e1), w2 = edgeCost(meter, q, e2);
-      if (w1 + w2 >= old - s.min_gain) continue;
-      c.corners[k] = q;
-      c.edges[k - 1] = e1;
-      c.edges[k] = e2;
+    for (double alpha = 1.0; alpha >= s_.min_relax_step && left(); alpha *= 0.5) {
+      moved_ = ca_ + dax_ + alpha * (t * dab_ - dax_);
+      if (!lift_(moved_, c.corners[k], q_)) continue;
+      if (meter_.distance(c.corners[k - 1], q_) + meter_.distance(q_, c.corners[k + 1]) >= old - s_.min_gain) continue;
+      e1_.clear();
+      e2_.clear();
+      if (!walk_(c.corners[k - 1], q_, e1_)) continue;
+      e1_.back() = q_;
+      if (!left() || !walk_(q_, c.corners[k + 1], e2_)) continue;
+      e2_.back() = c.corners[k + 1];
+      const double w1 = edgeCost(meter_, c.corners[k - 1], e1_), w2 = edgeCost(meter_, q_, e2_);
+      if (w1 + w2 >= old - s_.min_gain) continue;
+      c.corners[k] = q_;
+      c.edges[k - 1] = e1_;
+      c.edges[k] = e2_;
       c.cost[k - 1] = w1;
       c.cost[k] = w2;
-      ++stats.relax_moves;
+      ++stats_.relax_moves;
       return true;
     }
     return false;
-  };
-  shortcut();
-  for (int sub = 0;; ++sub) {
-    for (bool moved_any = true; moved_any && budget_left();) {
-      moved_any = false;
-      for (std::size_t k = 1; k + 1 < c.corners.size() && budget_left(); ++k) moved_any = relax(k) || moved_any;
-    }
-    shortcut();
-    if (sub >= s.max_subdivisions || !budget_left()) break;
-    // Split every edge of 2 or more states at its middle state (free: its states are stored).
+  }
+
+  // Splits every edge of 2 or more states at its middle state (free: its states are stored).
+  void subdivide(Chain& c) {
     Chain d;
     d.corners.push_back(c.corners.front());
     for (std::size_t k = 0; k < c.edges.size(); ++k) {
@@ -185,10 +275,10 @@ void relaxChain(Chain& c, const CostMeter& meter, const WeightedWrappedMetric& m
       if (e.size() >= 2) {
         const std::size_t m = e.size() / 2 - 1;  // e[m] becomes a corner
         d.edges.emplace_back(e.begin(), e.begin() + static_cast<long>(m) + 1);
-        d.cost.push_back(edgeCost(meter, d.corners.back(), d.edges.back()));
+        d.cost.push_back(edgeCost(meter_, d.corners.back(), d.edges.back()));
         d.corners.push_back(e[m]);
         d.edges.emplace_back(e.begin() + static_cast<long>(m) + 1, e.end());
-        d.cost.push_back(edgeCost(meter, d.corners.back(), d.edges.back()));
+        d.cost.push_back(edgeCost(meter_, d.corners.back(), d.edges.back()));
       } else {
         d.edges.push_back(e);
         d.cost.push_back(c.cost[k]);
@@ -196,9 +286,26 @@ void relaxChain(Chain& c, const CostMeter& meter, const WeightedWrappedMetric& m
       d.corners.push_back(c.corners[k + 1]);
     }
     c = std::move(d);
-    ++stats.subdivisions;
+    ++stats_.subdivisions;
   }
-}
+
+  const CostMeter& meter_;
+  const WeightedWrappedMetric& metric_;
+  const RouteSearchSettings& s_;
+  BudgetLeft& budget_left_;
+  Walk& walk_;
+  Lift& lift_;
+  Coords& coords_;
+  RouteSearchStats& stats_;
+  std::vector<VectorX> e1_, e2_, moved_corners_;
+  std::vector<std::vector<VectorX>> moved_edges_;
+  std::vector<double> moved_cost_;
+  Eigen::VectorXd ca_, cb_, cx_, dab_, dax_, moved_, shift_;
+  VectorX q_;
+  std::normal_distribution<double> normal_;
+  Pick pick_;
+  std::size_t max_log_width_ = 0;
+};
 
 struct Edge {
   int to = 0;
@@ -278,7 +385,9 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
   if (swapped && (swapped->dof() != n || swapped->leader() != sys.follower()))
     return fail(RouteSearchStatus::kInvalidInput);
   if (!(s.samples >= 0) || !(s.attempts_per_sample >= 1) || !(s.neighbors >= 1) || !(s.informed_factor > 1.0) ||
-      !(s.max_edge_checks >= 1) || !(s.alternatives >= 1) || !(s.alternative_penalty >= 1.0) || std::isnan(s.time_limit))
+      !(s.max_edge_checks >= 1) || !(s.alternatives >= 1) || !(s.alternative_penalty >= 1.0) || std::isnan(s.time_limit) ||
+      !(s.deform_checks >= 0) || !(s.deform_scale > 0.0) || !(s.deform_min_scale > 0.0) ||
+      !(s.deform_max_half_width >= 1) || !(s.deform_patience >= 1))
     return fail(RouteSearchStatus::kInvalidInput);
   if (path.size() < 2) return fail(RouteSearchStatus::kTooShort);
   stats.initial_cost = pathCost(sys, path, stats.cost);
@@ -536,6 +645,46 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
   avoid.resize(static_cast<std::size_t>(M), 0);
   for (int i = 0; i < M; ++i) h[static_cast<std::size_t>(i)] = metric.distance(C[static_cast<std::size_t>(i)], C[1]);
   };
+  // The route as a chain of corners joined by its checked edges, relaxed.
+  auto budget_left = [&] { return !out_of_time() && stats.edge_checks < s.max_edge_checks; };
+  auto lift_coords = [&](const Eigen::VectorXd& cx, const VectorX& like, VectorX& q_out) {
+    for (int i = 0; i < nL; ++i)
+      if (!(cx[i] >= sys.lower()[i] && cx[i] <= sys.upper()[i])) return false;
+    q_out.resize(n);
+    q_out.head(nL) = cx.head(nL);
+    const Eigen::Isometry3d target = sys.followerTipTarget(q_out.head(nL));
+    if (sys.followerIk().outsideWorkspace(target)) return false;
+    if (iiwa != nullptr) {
+      if (iiwa->solve(target, wrapAngle(cx[nL]), iiwa->psiAndBranchOf(like.tail(nF)).branch, q_F) != IkStatus::kSolved)
+        return false;
+      for (int i = 0; i < nF; ++i)  // continuous follower joints in the turn of `like`
+        q_F[i] = sys.wraps(nL + i) ? like[nL + i] + wrapAngle(q_F[i] - like[nL + i]) : q_F[i];
+    } else {
+      seed_F = cx.tail(nF);
+      if (sys.followerCorrector().solve(target, seed_F, ws.ik, q_F) != IkStatus::kSolved) return false;
+    }
+    q_out.tail(nF) = q_F;
+    return sys.check(q_out, ws) == StateStatus::kValid;
+  };
+  auto coords = [&](const VectorX& st, Eigen::VectorXd& out) { costCoordinates(sys, iiwa, st, out); };
+  ChainRelaxer relaxer(meter, metric, s, budget_left, walk, lift_coords, coords, stats);
+  auto relaxed_route = [&] {
+    Chain chain;
+    for (std::size_t k = 0; k < route.size(); ++k) {
+      chain.corners.push_back(V[static_cast<std::size_t>(route[k])]);
+      if (k == 0) continue;
+      const Edge& e = adj[static_cast<std::size_t>(route[k - 1])][static_cast<std::size_t>(parent_edge[static_cast<std::size_t>(route[k])])];
+      const Checked& rec = checked[static_cast<std::size_t>(e.record)];
+      chain.edges.emplace_back(pool.begin() + rec.state_begin, pool.begin() + rec.state_end);
+      chain.cost.push_back(rec.cost);
+    }
+    const auto t_relax = Clock::now();
+    if (s.relax) relaxer.band(chain);
+    stats.time_relax += seconds(t_relax, Clock::now());
+    return chain;
+  };
+  auto chain_cost = [](const Chain& c) { return std::accumulate(c.cost.begin(), c.cost.end(), 0.0); };
+
   RouteSearchStatus result = RouteSearchStatus::kNoRoute;
   double factor = std::min(s.informed_factor, c_max / dist);
   // Rounds of samples in growing informed sets; when none holds a route, a last search with the input path
@@ -567,53 +716,14 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
   if (result == RouteSearchStatus::kNoRoute && out_of_time()) result = RouteSearchStatus::kTimeLimit;
   if (result != RouteSearchStatus::kImproved) return fail(result);
 
-  // The route as a chain of corners joined by its checked edges, relaxed.
-  auto budget_left = [&] { return !out_of_time() && stats.edge_checks < s.max_edge_checks; };
-  auto lift_coords = [&](const Eigen::VectorXd& cx, const VectorX& like, VectorX& q_out) {
-    for (int i = 0; i < nL; ++i)
-      if (!(cx[i] >= sys.lower()[i] && cx[i] <= sys.upper()[i])) return false;
-    q_out.resize(n);
-    q_out.head(nL) = cx.head(nL);
-    const Eigen::Isometry3d target = sys.followerTipTarget(q_out.head(nL));
-    if (sys.followerIk().outsideWorkspace(target)) return false;
-    if (iiwa != nullptr) {
-      if (iiwa->solve(target, wrapAngle(cx[nL]), iiwa->psiAndBranchOf(like.tail(nF)).branch, q_F) != IkStatus::kSolved)
-        return false;
-      for (int i = 0; i < nF; ++i)  // continuous follower joints in the turn of `like`
-        q_F[i] = sys.wraps(nL + i) ? like[nL + i] + wrapAngle(q_F[i] - like[nL + i]) : q_F[i];
-    } else {
-      seed_F = cx.tail(nF);
-      if (sys.followerCorrector().solve(target, seed_F, ws.ik, q_F) != IkStatus::kSolved) return false;
-    }
-    q_out.tail(nF) = q_F;
-    return sys.check(q_out, ws) == StateStatus::kValid;
-  };
-  auto relaxed_route = [&] {
-    Chain chain;
-    for (std::size_t k = 0; k < route.size(); ++k) {
-      chain.corners.push_back(V[static_cast<std::size_t>(route[k])]);
-      if (k == 0) continue;
-      const Edge& e = adj[static_cast<std::size_t>(route[k - 1])][static_cast<std::size_t>(parent_edge[static_cast<std::size_t>(route[k])])];
-      const Checked& rec = checked[static_cast<std::size_t>(e.record)];
-      chain.edges.emplace_back(pool.begin() + rec.state_begin, pool.begin() + rec.state_end);
-      chain.cost.push_back(rec.cost);
-    }
-    const auto t_relax = Clock::now();
-    if (s.relax)
-      relaxChain(chain, meter, metric, s, budget_left, walk, lift_coords, stats,
-                 [&](const VectorX& st, Eigen::VectorXd& out) { costCoordinates(sys, iiwa, st, out); });
-    stats.time_relax += seconds(t_relax, Clock::now());
-    return chain;
-  };
-  auto chain_cost = [](const Chain& c) { return std::accumulate(c.cost.begin(), c.cost.end(), 0.0); };
   stats.route_edges = static_cast<int>(route.size()) - 1;
-  Chain chain = relaxed_route();
-  stats.cost_graph = 0.0;
   for (std::size_t k = 1; k < route.size(); ++k)
     stats.cost_graph += checked[static_cast<std::size_t>(
                                     adj[static_cast<std::size_t>(route[k - 1])][static_cast<std::size_t>(parent_edge[static_cast<std::size_t>(route[k])])].record)]
                             .cost;
-  // Alternatives: routes that avoid the vertices of those found so far, each relaxed; the cheapest is kept.
+  std::vector<Chain> candidates;
+  candidates.push_back(relaxed_route());
+  // Alternatives: routes that avoid the vertices of those found so far, each relaxed.
   for (int alt = 1; alt < s.alternatives && budget_left(); ++alt) {
     for (std::size_t k = 1; k + 1 < route.size(); ++k) avoid[static_cast<std::size_t>(route[k])] = 1;
     if (s.alternative_samples > 0) {  // fresh samples: another roadmap, not only other vertices of this one
@@ -629,11 +739,18 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
     stats.time_search += seconds(t_alt, Clock::now());
     if (st != RouteSearchStatus::kImproved) break;
     ++stats.alternatives;
-    Chain other = relaxed_route();
-    if (chain_cost(other) < chain_cost(chain)) {
-      chain = std::move(other);
-      ++stats.alternatives_kept;
-    }
+    candidates.push_back(relaxed_route());
+  }
+  // The cheapest candidate wins, then is deformed.
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < candidates.size(); ++k)
+    if (chain_cost(candidates[k]) < chain_cost(candidates[best])) best = k;
+  stats.alternatives_kept = static_cast<int>(best > 0);
+  Chain chain = std::move(candidates[best]);
+  if (s.relax && s.deform_checks > 0) {
+    const auto t_deform = Clock::now();
+    relaxer.deform(chain, rng);
+    stats.time_relax += seconds(t_deform, Clock::now());
   }
   std::vector<VectorX> found{start};
   for (const auto& e : chain.edges) found.insert(found.end(), e.begin(), e.end());

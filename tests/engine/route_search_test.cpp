@@ -277,3 +277,114 @@ TEST_CASE("alternatives with fresh samples grow the roadmap by alternative_sampl
   requireInvariants(sys, *swapped, raws[0], path, InterpolationSettings{});
   REQUIRE(pathCost(sys, path, PathCost::kArmAngle) < st.initial_cost);
 }
+
+TEST_CASE("deforming the cheapest route never raises its cost, keeps the invariants, and shortens some routes") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, nullptr, 3, 71);
+  REQUIRE(raws.size() == 3);
+  SystemWorkspace ws(sys.world(), 9);
+  int shortened = 0;
+  for (std::size_t q = 0; q < raws.size(); ++q) {
+    // The same seed: the search and the band consume the RNG identically, so both runs deform the same route.
+    RouteSearchSettings off = budget(PathCost::kArmAngle, 300, 20000);  // the band settles within the cap
+    off.deform_checks = 0;
+    RouteSearchSettings on = off;
+    on.deform_checks = 600;
+    std::vector<VectorX> a = raws[q], b = raws[q];
+    std::mt19937_64 r1(13 + q), r2(13 + q);
+    const auto s_off = searchRoute(sys, swapped.get(), a, off, ws, r1);
+    const auto s_on = searchRoute(sys, swapped.get(), b, on, ws, r2);
+    INFO("query " << q << ": " << to_string(s_off.status) << " " << s_off.cost_found << " / " << to_string(s_on.status)
+                  << " " << s_on.cost_found << ", " << s_on.deform_moves << " of " << s_on.deform_tried << " kept");
+    REQUIRE(s_off.deform_tried == 0);
+    REQUIRE(s_on.deform_moves <= s_on.deform_tried);
+    REQUIRE(s_on.edge_checks <= s_off.edge_checks + 600);
+    if (s_off.status != RouteSearchStatus::kImproved) continue;
+    REQUIRE(s_on.status == RouteSearchStatus::kImproved);
+    requireInvariants(sys, *swapped, raws[q], b, InterpolationSettings{});
+    REQUIRE(pathCost(sys, b, PathCost::kArmAngle) == Approx(s_on.cost_found).epsilon(1e-9));
+    REQUIRE(s_on.cost_found <= s_off.cost_found + 1e-9);
+    if (s_on.deform_moves > 0) {
+      REQUIRE(s_on.cost_found < s_off.cost_found);
+      ++shortened;
+    }
+  }
+  REQUIRE(shortened >= 1);
+}
+
+TEST_CASE("route search refuses bad deformation settings and leaves the path unchanged") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  const auto raws = rawPaths(p, nullptr, 1, 81);
+  REQUIRE(!raws.empty());
+  SystemWorkspace ws(sys.world(), 1);
+  std::mt19937_64 rng(1);
+  const RouteSearchSettings s = budget(PathCost::kArmAngle, 50, 50);
+  for (int k = 0; k < 6; ++k) {
+    RouteSearchSettings bad = s;
+    if (k == 0) bad.deform_checks = -1;
+    if (k == 1) bad.deform_scale = 0.0;
+    if (k == 2) bad.deform_min_scale = std::nan("");
+    if (k == 3) bad.deform_max_half_width = 0;
+    if (k == 4) bad.deform_patience = 0;
+    if (k == 5) bad.deform_scale = std::nan("");
+    INFO("case " << k);
+    std::vector<VectorX> path = raws[0];
+    REQUIRE(searchRoute(sys, swapped.get(), path, bad, ws, rng).status == RouteSearchStatus::kInvalidInput);
+    REQUIRE(samePath(path, raws[0]));
+  }
+}
+
+TEST_CASE("after route search on the padded world the pipeline's shortcuts keep its clearance") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  PipelineSettings s;
+  s.route_search = true;
+  s.cost = PathCost::kArmAngle;
+  s.route.samples = 300;
+  s.route.max_edge_checks = 1500;
+  s.route.time_limit = 60.0 * test::kTimeScale;
+  s.shortcut_time_limit = 60.0 * test::kTimeScale;  // the attempt count binds
+  s.segment_check_subdivisions = 1;                // no repairs on the problem's own world
+  s.densify_retries = 0;
+  s.replans = 0;
+  const auto padded = withExtraPadding(p, s.route_clearance);
+  SystemWorkspace wp(padded->world(), 1);
+  const char* queries[3][2] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
+  int shortcut_runs = 0;
+  for (const auto& q : queries) {
+    s.planner.seed = 5;
+    Pipeline pipe(p, s);
+    const PipelineResult r = pipe.run(keyConfiguration(p, q[0]), keyConfiguration(p, q[1]));
+    INFO(q[0] << " -> " << q[1] << ": " << to_string(r.status) << " " << r.message);
+    REQUIRE(r.route_padded);
+    REQUIRE(r.route.status == RouteSearchStatus::kImproved);
+    REQUIRE(r.discontinuities_found == 0);  // the path is route search's and the shortcuts' alone
+    if (r.shortcuts > 0) ++shortcut_runs;
+    for (std::size_t k = 0; k < r.path.size(); ++k) {
+      INFO("state " << k << " of " << r.path.size());
+      REQUIRE(padded->check(r.path[k], wp) == StateStatus::kValid);
+    }
+  }
+  REQUIRE(shortcut_runs >= 1);
+}
+
+TEST_CASE("the pipeline's post-processing seed drives route search: the same seed repeats it, another changes it") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const auto raws = rawPaths(p, nullptr, 1, 91);
+  REQUIRE(!raws.empty());
+  PipelineSettings s;
+  s.route_search = true;
+  s.cost = PathCost::kArmAngle;
+  s.route.samples = 200;
+  s.route.max_edge_checks = 600;
+  s.route.time_limit = 60.0 * test::kTimeScale;
+  s.simplify = false;
+  Pipeline pipe(p, s);
+  const PipelineResult a = pipe.process(raws[0], 1), b = pipe.process(raws[0], 1), c = pipe.process(raws[0], 2);
+  REQUIRE(a.route.status == RouteSearchStatus::kImproved);
+  REQUIRE(samePath(a.path, b.path));
+  REQUIRE(!samePath(a.path, c.path));
+}

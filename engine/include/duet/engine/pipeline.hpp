@@ -135,6 +135,8 @@ class Pipeline {
   [[nodiscard]] PipelineResult runOnce(const Endpoint& start, const Endpoint& goal, std::uint64_t seed, double time_limit);
   /// The post-processing and retiming stages alone, on a given path of valid states.
   [[nodiscard]] PipelineResult process(std::vector<VectorX> path);
+  /// The same with the stages' random choices (route search, shortcuts) seeded by `seed`.
+  [[nodiscard]] PipelineResult process(std::vector<VectorX> path, std::uint64_t seed);
 
   /// Shortcutting (in place); returns the number of accepted shortcuts.
   int simplify(std::vector<VectorX>& path);
@@ -152,11 +154,14 @@ class Pipeline {
   bool paddedEnds(const std::vector<VectorX>& path);
   // The planner's interpolation in joint mode with its step divided by segment_check_subdivisions.
   [[nodiscard]] InterpolationSettings fineSettings() const;
-  // True when every step first -> states[0] -> states[1] ... passes the fine segment check.
-  bool stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine);
-  // Random shortcuts made with `is` (each also fine-checked when `fine` is given); returns the accepted count.
+  // True when every step first -> states[0] -> states[1] ... passes the fine segment check (on the padded
+  // world when `padded`).
+  bool stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine,
+                 bool padded);
+  // Random shortcuts made with `is` (each also fine-checked when `fine` is given), on the padded world when
+  // `padded` (route_sys_ must exist); returns the accepted count.
   int shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
-               int attempts, double time_limit);
+               int attempts, double time_limit, bool padded);
   void retimeSlowerIfOverLimits(const std::vector<VectorX>& path, PipelineResult& r);
 
   Problem problem_;

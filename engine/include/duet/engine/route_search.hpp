@@ -80,7 +80,7 @@ struct RouteSearchSettings {
   /// Wall-time budget (s). <= 0 (or NaN) returns the path unchanged.
   double time_limit = 1.0;
   /// Edge checks allowed (each one an interpolateDual walk): a machine-independent effort cap.
-  int max_edge_checks = 6000;
+  int max_edge_checks = 10000;
   /// The input path joins the roadmap as a state every this much cost (rad), joined by the stored stretches of
   /// the path: the search then always has a route (the input, relaxed at worst) and may mix it with samples.
   /// <= 0 leaves it out.
@@ -92,6 +92,17 @@ struct RouteSearchSettings {
   double min_relax_step = 1.0 / 16.0;
   /// Times every edge is split at its middle state when the band has settled.
   int max_subdivisions = 3;
+  /// Deformation of the cheapest relaxed route (0 edge checks = none): runs of its corners shifted together by
+  /// random vectors tapered to 0 at the run's ends, each kept when the run's edges hold and the cost drops (the
+  /// band only pulls corners toward their chords; this lets a route slide along the obstacles it rests on).
+  /// Runs have half-widths 1, 2, 4, ... up to deform_max_half_width corners; the shift is deform_scale times
+  /// half the run's cost and halves whenever fewer than 1 in 10 of the last deform_patience tries were kept,
+  /// down to deform_min_scale; at most deform_checks edge checks (within max_edge_checks).
+  int deform_checks = 3000;
+  double deform_scale = 0.5;
+  double deform_min_scale = 0.002;
+  int deform_max_half_width = 8;
+  int deform_patience = 200;
   /// A change is kept only when it lowers the cost by more than this (rad).
   double min_gain = 1e-6;
   /// Routes relaxed in all: after the first, each next one is the cheapest route whose edges at the interior
@@ -134,7 +145,8 @@ struct RouteSearchStats {
   int route_edges = 0;            ///< edges of the route found
   double cost_graph = 0.0;        ///< cost of the route as the roadmap found it, before relaxation
   int relax_shortcuts = 0, relax_moves = 0, subdivisions = 0;
-  int alternatives = 0, alternatives_kept = 0;  ///< further routes relaxed, and how many of them were cheaper
+  int deform_tried = 0, deform_moves = 0;  ///< deformations tried and kept
+  int alternatives = 0, alternatives_kept = 0;  ///< further routes relaxed, and 1 when one of them won
   double time_sampling = 0.0, time_graph = 0.0, time_search = 0.0, time_relax = 0.0;  ///< s (search: A* + edge checks)
   InterpolationCounters interpolation;
 };
