@@ -150,6 +150,7 @@ nlohmann::json trajectoryJson(const Problem& problem, const PipelineResult& r, c
   j["densify_retries"] = r.densify_retries;
   j["blocked_steps"] = r.blocked_steps;
   j["repairs"] = r.repairs;
+  j["repairs_padded"] = r.repairs_padded;
   j["planner_stats"] = statsJson(r.plan.stats);
   j["times_s"] = timesJson(r.times);
   j["joint_names"] = leftRightJointNames(sys);

@@ -204,6 +204,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
   if (subdivisions <= 1 || path.size() < 2) return true;
   const BimanualSystem& sys = *problem_.system;
   const InterpolationSettings fine = fineSettings();
+  const bool padded = settings_.route_search && r.route_padded && route_sys_;
   InterpolationCounters counters;
   for (std::size_t k = 1; k < path.size(); ++k) {
     const EdgeOutcome e = interpolateDual(sys, dual(), path[k - 1], path[k], 1.0, fine, ws_, counters,
@@ -214,52 +215,63 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
     // continues after it.
     bool repaired = false;
     std::string last_failure;
-    // First bridge the step: a fine walk from a state before it to a state after it (nearest pairs first).
+    // First bridge the step: a fine walk from a state before it to a state after it (nearest pairs first);
+    // else plan locally between states on either side of it, widening the window when that fails. After route
+    // search on the padded world, both are tried there first: a repair on the problem's own world is taut
+    // against the obstacle that blocked the step (a bridge 0.2 mm from a shelf, and the 1 kHz samples then
+    // touched it).
     std::vector<VectorX> bridge;
-    for (std::size_t span = 1; span <= 6 && !repaired; ++span) {
-      for (std::size_t back = 0; back <= span && !repaired; ++back) {
-        const std::size_t ahead = span - back;
-        if (k - 1 < back || k + ahead >= path.size()) continue;
-        const std::size_t a = k - 1 - back, b = k + ahead;
-        bridge.clear();
-        if (!interpolateDual(sys, dual(), path[a], path[b], 1.0, fine, ws_, counters,
-                             [&](const VectorX& q) { bridge.push_back(q); })
-                 .reached)
+    for (int world = padded ? 0 : 1; world < 2 && !repaired; ++world) {
+      const std::shared_ptr<const BimanualSystem>& wsys = world == 0 ? route_sys_ : problem_.system;
+      const BimanualSystem* wswapped = dual() == nullptr ? nullptr : world == 0 ? route_swapped_.get() : dual();
+      SystemWorkspace& wws = world == 0 ? *route_ws_ : ws_;
+      for (std::size_t span = 1; span <= 6 && !repaired; ++span) {
+        for (std::size_t back = 0; back <= span && !repaired; ++back) {
+          const std::size_t ahead = span - back;
+          if (k - 1 < back || k + ahead >= path.size()) continue;
+          const std::size_t a = k - 1 - back, b = k + ahead;
+          bridge.clear();
+          if (!interpolateDual(*wsys, wswapped, path[a], path[b], 1.0, fine, wws, counters,
+                               [&](const VectorX& q) { bridge.push_back(q); })
+                   .reached)
+            continue;
+          bridge.back() = path[b];
+          k = splice(path, a, b, bridge);
+          repaired = true;
+        }
+      }
+      for (const std::size_t w : {std::size_t{4}, std::size_t{16}, std::size_t{64}}) {
+        if (repaired) break;
+        const std::size_t a = k - 1 >= w ? k - 1 - w : 0;
+        const std::size_t b = std::min(path.size() - 1, k + w);
+        if (world == 0 && !(wsys->check(path[a], wws) == StateStatus::kValid &&
+                            wsys->check(path[b], wws) == StateStatus::kValid))
           continue;
-        bridge.back() = path[b];
-        k = splice(path, a, b, bridge);
+        PlannerSettings ps = settings_.planner;
+        ps.interpolation = fine;
+        ps.seed = settings_.planner.seed ^ (0xa24baed4963ee407ULL * (k + 1)) ^ w;
+        ps.time_limit = settings_.repair_time_limit;
+        ps.reserve_nodes = 2000;
+        ps.range = std::min(ps.range, 0.3);  // stay near the blocked step
+        RrtConnectPlanner local_planner(wsys, ps);
+        PlanResult lp = local_planner.plan(std::vector<VectorX>{path[a]}, std::vector<VectorX>{path[b]});
+        if (lp.status != PlanStatus::kSolved || lp.path.size() < 2) {
+          last_failure = std::string(to_string(lp.status)) + (lp.message.empty() ? "" : " (" + lp.message + ")");
+          continue;
+        }
+        lp.path.front() = path[a];
+        lp.path.back() = path[b];
+        // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
+        (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit, world == 0);
+        lp.path.erase(lp.path.begin());  // path[a] itself stays
+        k = splice(path, a, b, lp.path);
         repaired = true;
       }
+      if (repaired && world == 0) ++r.repairs_padded;
     }
     if (repaired) {
       ++r.repairs;
       continue;
-    }
-    // Else plan locally between states on either side of it, widening the window when that fails.
-    for (const std::size_t w : {std::size_t{4}, std::size_t{16}, std::size_t{64}}) {
-      const std::size_t a = k - 1 >= w ? k - 1 - w : 0;
-      const std::size_t b = std::min(path.size() - 1, k + w);
-      PlannerSettings ps = settings_.planner;
-      ps.interpolation = fine;
-      ps.seed = settings_.planner.seed ^ (0xa24baed4963ee407ULL * (k + 1)) ^ w;
-      ps.time_limit = settings_.repair_time_limit;
-      ps.reserve_nodes = 2000;
-      ps.range = std::min(ps.range, 0.3);  // stay near the blocked step
-      RrtConnectPlanner local_planner(problem_.system, ps);
-      PlanResult lp = local_planner.plan(std::vector<VectorX>{path[a]}, std::vector<VectorX>{path[b]});
-      if (lp.status != PlanStatus::kSolved || lp.path.size() < 2) {
-        last_failure = std::string(to_string(lp.status)) + (lp.message.empty() ? "" : " (" + lp.message + ")");
-        continue;
-      }
-      lp.path.front() = path[a];
-      lp.path.back() = path[b];
-      // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
-      (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit, false);
-      lp.path.erase(lp.path.begin());  // path[a] itself stays
-      k = splice(path, a, b, lp.path);
-      ++r.repairs;
-      repaired = true;
-      break;
     }
     if (!repaired) {
       r.message = "path step " + std::to_string(k - 1) + " -> " + std::to_string(k) +

@@ -338,7 +338,7 @@ TEST_CASE("route search refuses bad deformation settings and leaves the path unc
   }
 }
 
-TEST_CASE("after route search on the padded world the pipeline's shortcuts keep its clearance") {
+TEST_CASE("after route search on the padded world the pipeline's shortcuts and step repairs keep its clearance") {
   const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
   PipelineSettings s;
   s.route_search = true;
@@ -347,28 +347,35 @@ TEST_CASE("after route search on the padded world the pipeline's shortcuts keep 
   s.route.max_edge_checks = 1500;
   s.route.time_limit = 60.0 * test::kTimeScale;
   s.shortcut_time_limit = 60.0 * test::kTimeScale;  // the attempt count binds
-  s.segment_check_subdivisions = 1;                // no repairs on the problem's own world
-  s.densify_retries = 0;
+  s.repair_time_limit = 60.0 * test::kTimeScale;
+  s.densify_retries = 0;                             // no re-interpolation on the problem's own world
   s.replans = 0;
   const auto padded = withExtraPadding(p, s.route_clearance);
   SystemWorkspace wp(padded->world(), 1);
   const char* queries[3][2] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
-  int shortcut_runs = 0;
-  for (const auto& q : queries) {
-    s.planner.seed = 5;
-    Pipeline pipe(p, s);
-    const PipelineResult r = pipe.run(keyConfiguration(p, q[0]), keyConfiguration(p, q[1]));
-    INFO(q[0] << " -> " << q[1] << ": " << to_string(r.status) << " " << r.message);
-    REQUIRE(r.route_padded);
-    REQUIRE(r.route.status == RouteSearchStatus::kImproved);
-    REQUIRE(r.discontinuities_found == 0);  // the path is route search's and the shortcuts' alone
-    if (r.shortcuts > 0) ++shortcut_runs;
-    for (std::size_t k = 0; k < r.path.size(); ++k) {
-      INFO("state " << k << " of " << r.path.size());
-      REQUIRE(padded->check(r.path[k], wp) == StateStatus::kValid);
+  int shortcut_runs = 0, repairs = 0;
+  for (const std::uint64_t seed : {5, 9}) {
+    for (const auto& q : queries) {
+      s.planner.seed = seed;
+      Pipeline pipe(p, s);
+      const PipelineResult r = pipe.run(keyConfiguration(p, q[0]), keyConfiguration(p, q[1]));
+      INFO(q[0] << " -> " << q[1] << " seed " << seed << ": " << to_string(r.status) << " " << r.message << ", "
+                << r.repairs << " repairs, " << r.repairs_padded << " on the padded world");
+      REQUIRE(r.route_padded);
+      REQUIRE(r.route.status == RouteSearchStatus::kImproved);
+      REQUIRE(r.discontinuities_found == 0);  // the path is route search's, the shortcuts' and the repairs' alone
+      REQUIRE(r.repairs_padded <= r.repairs);
+      if (r.shortcuts > 0) ++shortcut_runs;
+      repairs += r.repairs_padded;
+      if (r.repairs_padded < r.repairs) continue;  // a repair on the problem's own world: no clearance promised
+      for (std::size_t k = 0; k < r.path.size(); ++k) {
+        INFO("state " << k << " of " << r.path.size());
+        REQUIRE(padded->check(r.path[k], wp) == StateStatus::kValid);
+      }
     }
   }
   REQUIRE(shortcut_runs >= 1);
+  REQUIRE(repairs >= 1);  // bottom -> top with seed 9 has a step blocked between two route states
 }
 
 TEST_CASE("the pipeline's post-processing seed drives route search: the same seed repeats it, another changes it") {

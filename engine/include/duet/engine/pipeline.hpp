@@ -112,6 +112,7 @@ struct PipelineResult {
   int densify_retries = 0;          ///< re-interpolations done after a collision of the sampled trajectory
   int blocked_steps = 0;            ///< path steps whose fine segment check failed (see segment_check_subdivisions)
   int repairs = 0;                  ///< of those, steps replaced by a local plan
+  int repairs_padded = 0;           ///< of those, made on the padded world (after route search there)
   int slowdowns = 0;                ///< retimings with scaled limits after a sampled limit excess
   /// The last check failed where the spline left the path's states: a sample in collision or beyond a
   /// position limit (cured by re-interpolating the path denser, densify_retries).
