@@ -25,6 +25,17 @@ RouteSearchSettings budget(PathCost cost, int samples, int edge_checks) {
   return s;
 }
 
+// Pipeline settings with route search in the 8-D cost under a binding edge-check cap.
+PipelineSettings routePipeline(int samples, int edge_checks) {
+  PipelineSettings s;
+  s.route_search = true;
+  s.cost = PathCost::kArmAngle;
+  s.route.samples = samples;
+  s.route.max_edge_checks = edge_checks;
+  s.route.time_limit = 60.0 * test::kTimeScale;
+  return s;
+}
+
 bool samePath(const std::vector<VectorX>& a, const std::vector<VectorX>& b) {
   if (a.size() != b.size()) return false;
   for (std::size_t k = 0; k < a.size(); ++k)
@@ -142,7 +153,7 @@ TEST_CASE("route search measures C-space on followers without an arm angle and k
   }
 }
 
-TEST_CASE("route search refuses bad input and settings and leaves the path unchanged") {
+TEST_CASE("route search refuses bad input and settings (deformation's too) and leaves the path unchanged") {
   const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
   const BimanualSystem& sys = *p.system;
   const auto swapped = makeRoleSwapped(sys);
@@ -169,6 +180,17 @@ TEST_CASE("route search refuses bad input and settings and leaves the path uncha
   bad = s;
   bad.time_limit = 0.0;
   REQUIRE(run(raw, bad, swapped.get()) == RouteSearchStatus::kNoBudget);
+  for (int k = 0; k < 6; ++k) {  // deformation
+    bad = s;
+    if (k == 0) bad.deform_checks = -1;
+    if (k == 1) bad.deform_scale = 0.0;
+    if (k == 2) bad.deform_scale = std::nan("");
+    if (k == 3) bad.deform_min_scale = std::nan("");
+    if (k == 4) bad.deform_max_half_width = 0;
+    if (k == 5) bad.deform_patience = 0;
+    INFO("deformation case " << k);
+    REQUIRE(run(raw, bad, swapped.get()) == RouteSearchStatus::kInvalidInput);
+  }
   REQUIRE(run(raw, s, p.system.get()) == RouteSearchStatus::kInvalidInput);  // not the role-swapped system
   std::vector<VectorX> nan_path = raw;
   nan_path[1][0] = std::nan("");
@@ -237,12 +259,7 @@ TEST_CASE("a padded copy of the system is stricter: every state it accepts the p
 
 TEST_CASE("the pipeline with route search verifies the iiwa shelves queries on the padded world") {
   const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
-  PipelineSettings s;
-  s.route_search = true;
-  s.cost = PathCost::kArmAngle;
-  s.route.samples = 300;
-  s.route.max_edge_checks = 400;
-  s.route.time_limit = 60.0 * test::kTimeScale;
+  PipelineSettings s = routePipeline(300, 400);
   s.planner.time_limit = 10.0 * test::kTimeScale;
   s.planner.seed = 3;
   Pipeline pipe(p, s);
@@ -314,38 +331,9 @@ TEST_CASE("deforming the cheapest route never raises its cost, keeps the invaria
   REQUIRE(shortened >= 1);
 }
 
-TEST_CASE("route search refuses bad deformation settings and leaves the path unchanged") {
-  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
-  const BimanualSystem& sys = *p.system;
-  const auto swapped = makeRoleSwapped(sys);
-  const auto raws = rawPaths(p, nullptr, 1, 81);
-  REQUIRE(!raws.empty());
-  SystemWorkspace ws(sys.world(), 1);
-  std::mt19937_64 rng(1);
-  const RouteSearchSettings s = budget(PathCost::kArmAngle, 50, 50);
-  for (int k = 0; k < 6; ++k) {
-    RouteSearchSettings bad = s;
-    if (k == 0) bad.deform_checks = -1;
-    if (k == 1) bad.deform_scale = 0.0;
-    if (k == 2) bad.deform_min_scale = std::nan("");
-    if (k == 3) bad.deform_max_half_width = 0;
-    if (k == 4) bad.deform_patience = 0;
-    if (k == 5) bad.deform_scale = std::nan("");
-    INFO("case " << k);
-    std::vector<VectorX> path = raws[0];
-    REQUIRE(searchRoute(sys, swapped.get(), path, bad, ws, rng).status == RouteSearchStatus::kInvalidInput);
-    REQUIRE(samePath(path, raws[0]));
-  }
-}
-
 TEST_CASE("after route search on the padded world the pipeline's shortcuts and step repairs keep its clearance") {
   const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
-  PipelineSettings s;
-  s.route_search = true;
-  s.cost = PathCost::kArmAngle;
-  s.route.samples = 300;
-  s.route.max_edge_checks = 1500;
-  s.route.time_limit = 60.0 * test::kTimeScale;
+  PipelineSettings s = routePipeline(300, 1500);
   s.shortcut_time_limit = 60.0 * test::kTimeScale;  // the attempt count binds
   s.repair_time_limit = 60.0 * test::kTimeScale;
   s.densify_retries = 0;                             // no re-interpolation on the problem's own world
@@ -382,12 +370,7 @@ TEST_CASE("the pipeline's post-processing seed drives route search: the same see
   const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
   const auto raws = rawPaths(p, nullptr, 1, 91);
   REQUIRE(!raws.empty());
-  PipelineSettings s;
-  s.route_search = true;
-  s.cost = PathCost::kArmAngle;
-  s.route.samples = 200;
-  s.route.max_edge_checks = 600;
-  s.route.time_limit = 60.0 * test::kTimeScale;
+  PipelineSettings s = routePipeline(200, 600);
   s.simplify = false;
   Pipeline pipe(p, s);
   const PipelineResult a = pipe.process(raws[0], 1), b = pipe.process(raws[0], 1), c = pipe.process(raws[0], 2);
