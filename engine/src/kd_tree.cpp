@@ -305,6 +305,7 @@ KdTree::KdTree(const WeightedWrappedMetric& metric)
     w2f_[u] = weights_ok_ ? floatTowardZero(w2_[u] * scale_) : 0.0F;
     periodf_[u] = period[u] < kInf ? kTwoPiF : kInfF;
     shiftf_[u] = period[u] < kInf ? kTwoPiF : 0.0F;
+    if (period[u] < kInf) wrap_bits_ |= 1U << static_cast<unsigned>(j);
   }
 }
 
@@ -374,6 +375,10 @@ void KdTree::reserve(std::size_t capacity) {
   blocks_.reserve(leaves);
   free_blocks_.reserve(leaves);
   scratch_.reserve(capacity);
+  // A wide node with s frontier slots covers s - 1 internal nodes (s >= 2), so there are fewer wide nodes than
+  // leaves.
+  wides_.reserve(leaves);
+  free_wides_.reserve(leaves);
 }
 
 void KdTree::clear() {
@@ -386,6 +391,8 @@ void KdTree::clear() {
   blocks_.clear();
   free_blocks_.clear();
   scratch_.clear();
+  wides_.clear();
+  free_wides_.clear();
   coord_max_.fill(0.0);
   float_ok_ = weights_ok_;
   root_ = kNone;
@@ -440,6 +447,72 @@ std::uint32_t KdTree::allocBlock() {
   blocks_.emplace_back();
   blocks_.back().coords.fill(0.0F);
   return static_cast<std::uint32_t>(blocks_.size() - 1);
+}
+
+std::uint32_t KdTree::allocWide() {
+  if (!free_wides_.empty()) {
+    const std::uint32_t id = free_wides_.back();
+    free_wides_.pop_back();
+    return id;
+  }
+  Wide& w = wides_.emplace_back();
+  w.lo.fill(0.0F);
+  w.hi.fill(0.0F);
+  return static_cast<std::uint32_t>(wides_.size() - 1);
+}
+
+void KdTree::writeMirror(std::uint32_t node) {
+  const std::uint32_t mirror = nodes_[node].mirror;
+  if (mirror == kNone) return;
+  Wide& w = wides_[mirror / kWideSlots];
+  const std::size_t slot = mirror % kWideSlots;
+  const Box& b = boxes_[node];
+  for (int j = 0; j < dim_; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    w.lo[u * kWideSlots + slot] = b.lo[u];
+    w.hi[u * kWideSlots + slot] = b.hi[u];
+  }
+}
+
+void KdTree::makeWide(std::uint32_t node) {
+  const std::uint32_t w = allocWide();
+  wides_[w].slots = 0;
+  nodes_[node].wide = w;
+  refreshWide(node);
+}
+
+void KdTree::refreshWide(std::uint32_t node) {
+  const std::uint32_t w = nodes_[node].wide;
+  // The previous frontier loses its mirrors first (some of its nodes may now be interior or freed).
+  for (std::uint32_t s = 0; s < wides_[w].slots; ++s) nodes_[wides_[w].child[s]].mirror = kNone;
+  std::array<std::uint32_t, kWideSlots> front{};
+  std::array<std::uint32_t, kWideSlots> next{};
+  std::size_t count = 1;
+  front[0] = node;
+  for (int level = 0; level < kWideLevels; ++level) {
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      const Node& n = nodes_[front[i]];
+      if (n.children == kNone) {
+        next[m++] = front[i];
+      } else {
+        next[m++] = n.children;
+        next[m++] = n.children + 1;
+      }
+    }
+    front = next;
+    count = m;
+  }
+  wides_[w].slots = static_cast<std::uint32_t>(count);
+  for (std::size_t s = 0; s < count; ++s) {
+    wides_[w].child[s] = front[s];
+    nodes_[front[s]].mirror = w * static_cast<std::uint32_t>(kWideSlots) + static_cast<std::uint32_t>(s);
+    writeMirror(front[s]);
+  }
+  for (std::size_t s = 0; s < count; ++s) {
+    const Node& n = nodes_[front[s]];
+    if (n.children != kNone && n.wide == kNone) makeWide(front[s]);
+  }
 }
 
 void KdTree::writeSlot(LeafBlock& block, int slot, std::uint32_t index) const {
@@ -568,6 +641,7 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
       lo = lo.min(x);
       hi = hi.max(x);
     }
+    writeMirror(id);
     ++n.count;
     if (n.children == kNone) break;
     require(depth < kMaxDepth, "depth bound exceeded on insert");
@@ -583,20 +657,35 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     }
   }
 
+  // Wide nodes sit at depths that are multiples of kWideLevels; `wideAbove(d)` is the one whose frontier region
+  // holds depth d (for d not such a multiple).
+  auto wideAbove = [&path](int d) { return path[static_cast<std::size_t>(d - d % kWideLevels)]; };
   Node& leaf = nodes_[id];
   if (leaf.count <= static_cast<std::uint32_t>(kLeafCapacity)) {
     writeSlot(blocks_[leaf.block], static_cast<int>(leaf.count - 1), index);
   } else {
     splitLeaf(id, index);
+    if (depth % kWideLevels == 0) {
+      makeWide(id);  // its mirror in the wide node above (if any) is unchanged
+    } else {
+      refreshWide(wideAbove(depth));  // the leaf's slot becomes its two children
+    }
   }
 
   // Scapegoat rule: rebuild the highest subtree on the path whose larger child is too heavy.
   for (int i = 0; i < depth; ++i) {
-    const Node& n = nodes_[path[static_cast<std::size_t>(i)]];
+    const std::uint32_t node = path[static_cast<std::size_t>(i)];
+    const Node& n = nodes_[node];
     if (n.count < kMinBalancedSize) break;  // counts only decrease down the path
     const std::uint32_t heavier = std::max(nodes_[n.children].count, nodes_[n.children + 1].count);
     if (static_cast<double>(heavier) > kBalance * static_cast<double>(n.count)) {
-      rebuild(path[static_cast<std::size_t>(i)]);
+      rebuild(node);  // frees the wide nodes inside the subtree, the node's own included
+      if (i % kWideLevels == 0) {
+        makeWide(node);
+        writeMirror(node);  // its box was recomputed
+      } else {
+        refreshWide(wideAbove(i));  // that wide node's frontier changed shape
+      }
       break;
     }
   }
@@ -658,6 +747,10 @@ void KdTree::collect(std::uint32_t node) {
     free_blocks_.push_back(n.block);
   } else {
     const std::uint32_t l = n.children;
+    if (n.wide != kNone) {
+      free_wides_.push_back(n.wide);
+      nodes_[node].wide = kNone;
+    }
     collect(l);
     collect(l + 1);
     free_pairs_.push_back(l);
@@ -732,17 +825,22 @@ int KdTree::depth() const {
   return deepest;
 }
 
-float KdTree::boxBound(const Box& box, const FloatQuery& fq) const {
-  // Fixed size kMaxDof (padding contributes 0) so Eigen emits unrolled packet code. Wrapped dimension: the
-  // circular distance min(gap, 2π - (hi - lo) - gap) to the interval, valid for any frame (see above; a negative
-  // value, q inside the interval shifted by 2π, is clamped to 0); plain: the period is +inf and the min is a no-op.
-  const Eigen::Map<const Dims> lo(box.lo.data());
-  const Eigen::Map<const Dims> hi(box.hi.data());
-  const Eigen::Map<const Dims> q(fq.q.data());
-  const Dims gap = (lo - q).max(q - hi).max(0.0F);
-  const Dims circular = gap.min(Eigen::Map<const Dims>(periodf_.data()) - (hi - lo) - gap);
-  const Dims safe = (circular - Eigen::Map<const Dims>(fq.slack.data())).max(0.0F);
-  return (Eigen::Map<const Dims>(w2f_.data()) * safe.square()).sum();
+void KdTree::wideBounds(const Wide& w, const FloatQuery& fq, float* lb) const {
+  // Per frontier slot, the box bound: on a wrapped dimension the circular distance min(gap, 2π - (hi - lo) - gap)
+  // to the interval, valid for any frame (see above; a negative value, q inside the interval shifted by 2π, is
+  // clamped to 0); plain: the period is +inf and the min is a no-op. Lanes beyond w.slots are finite garbage.
+  using Lanes = Eigen::Array<float, kWideSlots, 1>;  // fixed size: Eigen emits unrolled packet code
+  Lanes acc = Lanes::Zero();
+  for (int j = 0; j < dim_; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    const Eigen::Map<const Lanes> lo(w.lo.data() + u * kWideSlots);
+    const Eigen::Map<const Lanes> hi(w.hi.data() + u * kWideSlots);
+    const Lanes gap = (lo - fq.q[u]).max(fq.q[u] - hi).max(0.0F);
+    const Lanes circular = gap.min(periodf_[u] - (hi - lo) - gap);
+    acc += w2f_[u] * (circular - fq.slack[u]).max(0.0F).square();
+  }
+  Eigen::Map<Lanes> out(lb);
+  out = acc;
 }
 
 bool KdTree::leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr, float* lb) const {
@@ -784,22 +882,46 @@ DUET_KD_NOINLINE double KdTree::exactSquaredDistance(std::uint32_t index, const 
   return sum;
 }
 
-// The search loop, written once over a kernel type that supplies the two float bounds:
-//   pairBounds(tree, pair, fq, bl, br): the box bounds of the sibling pair boxes_[pair], boxes_[pair + 1];
+// The search loop, written once over a kernel type that supplies:
+//   wideBounds(tree, ctx, wide, fq, thr, wb): the frontier box bounds into wb and the mask of slots < wide.slots
+//     whose bound is <= thr;
+//   widePick(wb, mask, wide, stack_node, stack_bound, sp): the slot of mask with the smallest bound (lowest slot on
+//     ties) is returned, the others are pushed in slot order;
 //   leafBounds(tree, block, count, fq, thr, lb): the slot bounds into lb and the mask of slots < count whose
-//     bound is <= thr (0: none; the caller then skips the leaf).
+//     bound is <= thr (0: none; the caller then skips the leaf);
+//   exact(tree, index, qn): the exact squared distance, bit-identical to LinearScan's.
 // Kernel functions for a wider instruction set carry its target attribute; run() is inlined into a wrapper with
-// the same attribute, so the whole loop is compiled for that set. The exact re-check (exactSquaredDistance) is
-// never inlined: it stays compiled for the baseline, where no contraction to fused multiply-adds can change its
-// result, so every kernel returns LinearScan's bits.
+// the same attribute, so the whole loop is compiled for that set. The portable exact re-check
+// (exactSquaredDistance) is never inlined: it stays compiled for the baseline, where no contraction to fused
+// multiply-adds can change its result; the AVX-512 one computes the same per-dimension terms with vector
+// instructions (fusion blocked) and sums them in the same order, so every kernel returns LinearScan's bits.
 struct KdTree::Search {
   struct Portable {
     struct Context {};
     static Context context(const KdTree& /*t*/, const FloatQuery& /*fq*/) { return {}; }
-    static void pairBounds(const KdTree& t, const Context& /*ctx*/, std::uint32_t pair, const FloatQuery& fq,
-                           float& bl, float& br) {
-      bl = t.boxBound(t.boxes_[pair], fq);
-      br = t.boxBound(t.boxes_[pair + 1], fq);
+    static std::uint32_t wideBounds(const KdTree& t, const Context& /*ctx*/, const Wide& w, const FloatQuery& fq,
+                                    float thr, float* wb) {
+      t.wideBounds(w, fq, wb);
+      std::uint32_t mask = 0;
+      for (std::uint32_t s = 0; s < w.slots; ++s) mask |= static_cast<std::uint32_t>(!(wb[s] > thr)) << s;
+      return mask;
+    }
+    // Continues into the slot of smallest bound (the lowest such slot); pushes the other slots of `mask` in slot
+    // order.
+    static std::uint32_t widePick(const float* wb, std::uint32_t mask, const Wide& w, std::uint32_t* stack_node,
+                                  float* stack_bound, std::size_t& sp) {
+      int best = std::countr_zero(mask);
+      for (std::uint32_t m = mask & (mask - 1U); m != 0; m &= m - 1U) {
+        const int s = std::countr_zero(m);
+        if (wb[s] < wb[best]) best = s;
+      }
+      for (std::uint32_t m = mask & ~(1U << static_cast<unsigned>(best)); m != 0; m &= m - 1U) {
+        const auto s = static_cast<std::size_t>(std::countr_zero(m));
+        stack_node[sp] = w.child[s];
+        stack_bound[sp] = wb[s];
+        ++sp;
+      }
+      return w.child[static_cast<std::size_t>(best)];
     }
     static std::uint32_t leafBounds(const KdTree& t, const LeafBlock& block, std::uint32_t count,
                                     const FloatQuery& fq, float thr, float* lb) {
@@ -808,38 +930,57 @@ struct KdTree::Search {
       for (std::uint32_t s = 0; s < count; ++s) mask |= static_cast<std::uint32_t>(!(lb[s] > thr)) << s;
       return mask;
     }
+    static double exact(const KdTree& t, std::uint32_t index, const double* qn) {
+      return t.exactSquaredDistance(index, qn);
+    }
   };
 #if DUET_KD_AVX512
   struct Avx512 {
-    // Per-dimension bound terms w_j² max(circular gap - slack, 0)² of one box (the float pass of boxBound).
-    DUET_KD_AVX512_TARGET static __m512 boxTerms(const Box& b, __m512 q, __m512 period, __m512 slack, __m512 w2) {
-      const __m512 lo = _mm512_load_ps(b.lo.data());
-      const __m512 hi = _mm512_load_ps(b.hi.data());
+    struct Context {};
+    DUET_KD_AVX512_TARGET static Context context(const KdTree& /*t*/, const FloatQuery& /*fq*/) { return {}; }
+    // The float pass of wideBounds on 16 slots at once (one register per frontier row), two accumulators.
+    DUET_KD_AVX512_TARGET static std::uint32_t wideBounds(const KdTree& t, const Context& /*ctx*/, const Wide& w,
+                                                          const FloatQuery& fq, float thr, float* wb) {
+      static_assert(kWideSlots == 16, "the AVX-512 wide kernel holds one frontier row per register");
       const __m512 zero = _mm512_setzero_ps();
-      const __m512 gap = _mm512_max_ps(_mm512_max_ps(_mm512_sub_ps(lo, q), _mm512_sub_ps(q, hi)), zero);
-      const __m512 other = _mm512_sub_ps(_mm512_sub_ps(period, _mm512_sub_ps(hi, lo)), gap);
-      const __m512 safe = _mm512_max_ps(_mm512_sub_ps(_mm512_min_ps(gap, other), slack), zero);
-      return _mm512_mul_ps(w2, _mm512_mul_ps(safe, safe));
+      __m512 acc0 = zero;
+      __m512 acc1 = zero;
+      for (int j = 0; j < t.dim_; ++j) {
+        const auto u = static_cast<std::size_t>(j);
+        const __m512 lo = _mm512_load_ps(w.lo.data() + u * kWideSlots);
+        const __m512 hi = _mm512_load_ps(w.hi.data() + u * kWideSlots);
+        const __m512 q = _mm512_set1_ps(fq.q[u]);
+        const __m512 gap = _mm512_max_ps(_mm512_max_ps(_mm512_sub_ps(lo, q), _mm512_sub_ps(q, hi)), zero);
+        const __m512 other = _mm512_sub_ps(_mm512_sub_ps(_mm512_set1_ps(t.periodf_[u]), _mm512_sub_ps(hi, lo)), gap);
+        const __m512 safe =
+            _mm512_max_ps(_mm512_sub_ps(_mm512_min_ps(gap, other), _mm512_set1_ps(fq.slack[u])), zero);
+        const __m512 term = _mm512_mul_ps(_mm512_set1_ps(t.w2f_[u]), _mm512_mul_ps(safe, safe));
+        if ((j & 1) != 0) {
+          acc1 = _mm512_add_ps(acc1, term);
+        } else {
+          acc0 = _mm512_add_ps(acc0, term);
+        }
+      }
+      const __m512 acc = _mm512_add_ps(acc0, acc1);
+      _mm512_storeu_ps(wb, acc);
+      const std::uint32_t slots = w.slots >= 32U ? 0xFFFFFFFFU : (1U << w.slots) - 1U;
+      return static_cast<std::uint32_t>(_mm512_cmp_ps_mask(acc, _mm512_set1_ps(thr), _CMP_LE_OQ)) & slots;
     }
-    // The query's vectors, loaded once per query.
-    struct Context {
-      __m512 q, period, slack, w2;
-    };
-    DUET_KD_AVX512_TARGET static Context context(const KdTree& t, const FloatQuery& fq) {
-      return {_mm512_loadu_ps(fq.q.data()), _mm512_loadu_ps(t.periodf_.data()), _mm512_loadu_ps(fq.slack.data()),
-              _mm512_loadu_ps(t.w2f_.data())};
-    }
-    DUET_KD_AVX512_TARGET static void pairBounds(const KdTree& t, const Context& ctx, std::uint32_t pair,
-                                                 const FloatQuery& /*fq*/, float& bl, float& br) {
-      const __m512 a = boxTerms(t.boxes_[pair], ctx.q, ctx.period, ctx.slack, ctx.w2);
-      const __m512 b = boxTerms(t.boxes_[pair + 1], ctx.q, ctx.period, ctx.slack, ctx.w2);
-      // Both horizontal sums at once: 128-bit quarters (a0 + a2, a1 + a3, b0 + b2, b1 + b3), then within them.
-      __m512 s = _mm512_add_ps(_mm512_shuffle_f32x4(a, b, 0x44), _mm512_shuffle_f32x4(a, b, 0xEE));
-      s = _mm512_add_ps(s, _mm512_shuffle_f32x4(s, s, 0xB1));
-      s = _mm512_add_ps(s, _mm512_permute_ps(s, 0x4E));
-      s = _mm512_add_ps(s, _mm512_permute_ps(s, 0xB1));
-      bl = _mm512_cvtss_f32(s);
-      br = _mm512_cvtss_f32(_mm512_shuffle_f32x4(s, s, 0x02));
+    // As Portable::widePick (same choice), the pushes as two compress-stores.
+    DUET_KD_AVX512_TARGET static std::uint32_t widePick(const float* wb, std::uint32_t mask, const Wide& w,
+                                                        std::uint32_t* stack_node, float* stack_bound,
+                                                        std::size_t& sp) {
+      const __m512 bounds = _mm512_loadu_ps(wb);
+      const auto live = static_cast<__mmask16>(mask);
+      const float smallest = _mm512_mask_reduce_min_ps(live, bounds);
+      const auto at =
+          static_cast<std::uint32_t>(_mm512_mask_cmp_ps_mask(live, bounds, _mm512_set1_ps(smallest), _CMP_EQ_OQ));
+      const std::uint32_t first = at & (0U - at);
+      const auto rest = static_cast<__mmask16>(mask & ~first);
+      _mm512_mask_compressstoreu_ps(stack_bound + sp, rest, bounds);
+      _mm512_mask_compressstoreu_epi32(stack_node + sp, rest, _mm512_loadu_si512(w.child.data()));
+      sp += static_cast<std::size_t>(std::popcount(static_cast<std::uint32_t>(rest)));
+      return w.child[static_cast<std::size_t>(std::countr_zero(first))];
     }
     // Bit s: slot s's accumulated bound is <= limit.
     DUET_KD_AVX512_TARGET static std::uint32_t below(const __m512* acc, int groups, __m512 limit) {
@@ -881,58 +1022,67 @@ struct KdTree::Search {
       const std::uint32_t slots = count >= 32U ? 0xFFFFFFFFU : (1U << count) - 1U;
       return below(acc, kGroups, limit) & slots;
     }
+    // The exact re-check: the per-dimension terms w_j² m_j² in vector form (the same operations and roundings as
+    // exactSquaredDistance; the empty asm keeps the compiler from fusing a product into the sum), then summed in
+    // dimension order as a scalar chain, so the result is bit-identical to LinearScan's.
+    DUET_KD_AVX512_TARGET static double exact(const KdTree& t, std::uint32_t index, const double* qn) {
+      const double* x = t.normalisedPoint(index);
+      alignas(64) std::array<double, kMaxDof> terms;
+      const __m512d two_pi = _mm512_set1_pd(kTwoPi);
+      for (int h = 0; h < kMaxDof / 8; ++h) {
+        const int rows = std::clamp(t.dim_ - 8 * h, 0, 8);
+        const auto rows_mask = static_cast<__mmask8>((1U << static_cast<unsigned>(rows)) - 1U);
+        const __m512d xv = _mm512_maskz_loadu_pd(rows_mask, x + 8 * h);
+        const __m512d qv = _mm512_loadu_pd(qn + 8 * h);
+        const __m512d d = _mm512_abs_pd(_mm512_sub_pd(xv, qv));
+        const auto wraps = static_cast<__mmask8>(t.wrap_bits_ >> static_cast<unsigned>(8 * h));
+        const __m512d m = _mm512_mask_min_pd(d, wraps, d, _mm512_sub_pd(two_pi, d));
+        __m512d term = _mm512_mul_pd(_mm512_loadu_pd(t.w2_.data() + 8 * h), _mm512_mul_pd(m, m));
+        __asm__("" : "+v"(term));
+        _mm512_store_pd(terms.data() + 8 * h, term);
+      }
+      double sum = 0.0;
+      for (int j = 0; j < t.dim_; ++j) sum += terms[static_cast<std::size_t>(j)];
+      return sum;
+    }
   };
 #endif
 
-  // Routing side of the query at internal node n: true if it goes left (as splitKey, inlined).
-  static bool queryGoesLeft(const Node& n, const double* qn) {
-    const double x = qn[n.split_dim];
-    return (n.split_frame != 0 && x < 0.0 ? x + kTwoPi : x) < n.split_value;
-  }
-
-  // Depth-first branch and bound: at an internal node both child boxes are bounded in one kernel call; the
-  // descent continues into the nearer child (ties: the query's side of the split plane) and the farther one is
-  // pushed if it can still hold a point <= thr; popped entries are re-checked against the current thr. The
-  // descent step is branch-free apart from the prune test (the push is written always and kept by moving the
-  // stack pointer). Correctness never depends on the order: a node is skipped only when its float bound exceeds
-  // thr.
+  // Depth-first branch and bound over the wide nodes: at a wide node all frontier boxes are bounded in one kernel
+  // call; the search continues into the frontier node of smallest bound and pushes the other ones whose bound is
+  // <= thr; popped entries are re-checked against the current thr. At a leaf the float slot bounds select the
+  // points that get an exact distance. Correctness never depends on the order: a node is skipped only when its
+  // float bound exceeds thr.
   template <class Kernel, class ResultSet>
   DUET_KD_ALWAYS_INLINE static void run(const KdTree& t, const double* qn, ResultSet& results) {
     FloatQuery fq;
     t.prepareQuery(qn, fq);
     float thr = t.threshold(results.worst(), fq);
     const typename Kernel::Context ctx = Kernel::context(t, fq);
-    struct Pending {
-      std::uint32_t node;
-      float bound;
-    };
-    std::array<Pending, kMaxDepth + 2> stack;  // one push per level, plus the slot written ahead
+    // Pending nodes: fewer than kWideSlots per wide level on the current path.
+    constexpr std::size_t kStack = static_cast<std::size_t>(kWideSlots) * (kMaxDepth / kWideLevels + 2);
+    std::array<std::uint32_t, kStack> stack_node;
+    std::array<float, kStack> stack_bound;
     std::size_t sp = 0;
     std::uint32_t id = t.root_;
     for (;;) {
-      bool reached = true;  // false: the descent was pruned before a leaf
-      while (t.nodes_[id].children != kNone) {
-        const Node& n = t.nodes_[id];
-        const std::uint32_t l = n.children;
-        float bl = 0.0F;
-        float br = 0.0F;
-        if (fq.usable) Kernel::pairBounds(t, ctx, l, fq, bl, br);
-        // Equal bounds (typically both 0: q inside both boxes): the split plane decides.
-        const bool right_first = br < bl || (bl == br && !queryGoesLeft(n, qn));
-        const float b_near = std::min(bl, br);
-        const float b_far = std::max(bl, br);
-        const auto first = static_cast<std::uint32_t>(right_first);
-        require(sp + 1 < stack.size(), "depth bound exceeded on query");
-        stack[sp] = {l + 1U - first, b_far};
-        sp += static_cast<std::size_t>(!(b_far > thr));
-        if (b_near > thr) {
-          reached = false;
-          break;
+      const Node& n = t.nodes_[id];
+      if (n.children != kNone) {
+        const Wide& w = t.wides_[n.wide];
+        std::array<float, kWideSlots> wb;
+        std::uint32_t mask = 0;
+        if (fq.usable) {
+          mask = Kernel::wideBounds(t, ctx, w, fq, thr, wb.data());
+        } else {
+          wb.fill(0.0F);
+          mask = (1U << w.slots) - 1U;  // slots <= kWideSlots = 16
         }
-        id = l + first;
-      }
-      if (reached) {
-        const Node& n = t.nodes_[id];
+        if (mask != 0) {
+          require(sp + kWideSlots <= kStack, "depth bound exceeded on query");
+          id = Kernel::widePick(wb.data(), mask, w, stack_node.data(), stack_bound.data(), sp);
+          continue;
+        }
+      } else {
         const LeafBlock& b = t.blocks_[n.block];
         std::array<float, kLeafCapacity> lb;
         std::uint32_t mask = 0;
@@ -946,7 +1096,7 @@ struct KdTree::Search {
           const auto s = static_cast<std::size_t>(std::countr_zero(mask));
           if (lb[s] > thr) continue;  // thr shrinks as results improve
           const std::uint32_t i = b.index[s];
-          const double d2 = t.exactSquaredDistance(i, qn);
+          const double d2 = Kernel::exact(t, i, qn);
           if (d2 <= results.worst() && d2 < kInf) {
             results.offer(i, d2);
             thr = t.threshold(results.worst(), fq);
@@ -955,9 +1105,9 @@ struct KdTree::Search {
       }
       bool more = false;
       while (sp > 0) {
-        const Pending p = stack[--sp];
-        if (!(p.bound > thr)) {
-          id = p.node;
+        --sp;
+        if (!(stack_bound[sp] > thr)) {
+          id = stack_node[sp];
           more = true;
           break;
         }

@@ -99,9 +99,13 @@ class LinearScan {
 ///   margin for every rounding error (docs/nearest_neighbor.md), and only points whose float bound does not
 ///   exclude them get their exact double distance, computed from the stored originals exactly as LinearScan does.
 ///   Results (indices and distances) are therefore bit-identical to LinearScan's.
+/// - Wide query nodes: queries do not walk the binary tree level by level. Every internal node at a depth that is a
+///   multiple of kWideLevels is a wide node holding, in structure-of-arrays form, the boxes of its frontier (its
+///   descendants kWideLevels levels down, or leaves reached before): one query step bounds up to kWideSlots boxes at
+///   once and continues into the nearest. Insertion keeps these mirrored boxes equal to the binary tree's.
 /// - Query kernels: the float pass runs either portable vector code or, selected at run time on CPUs with
-///   AVX-512F (GCC/clang on x86-64), 512-bit kernels (one register per 16-lane box or leaf row); see
-///   NeighborKernel. The exact re-check is shared, so the answers do not depend on the kernel.
+///   AVX-512F (GCC/clang on x86-64), 512-bit kernels (one register per 16-lane frontier row or leaf row); see
+///   NeighborKernel. The exact re-check gives the same bits in both, so the answers do not depend on the kernel.
 /// - Scapegoat balance: after an insertion the highest subtree whose larger child holds more than kBalance of its
 ///   points (subtrees of >= kMinBalancedSize points) is rebuilt by medians, so depth stays O(log n) for any
 ///   insertion order (a planner inserting along straight edges would otherwise grow chains).
@@ -121,6 +125,10 @@ class KdTree {
   static constexpr std::uint32_t kMinBalancedSize = 4 * kLeafCapacity;
   /// Bound on the depth (root = depth 0) guaranteed by the balance rule for fewer than 2^32 points.
   static constexpr int kMaxDepth = 128;
+  /// Binary levels collapsed into one wide query node (its frontier holds at most 2^kWideLevels nodes).
+  static constexpr int kWideLevels = 4;
+  /// Box slots of a wide query node.
+  static constexpr int kWideSlots = 1 << kWideLevels;
 
   /// An empty tree using `metric`.
   explicit KdTree(const WeightedWrappedMetric& metric);
@@ -186,9 +194,20 @@ class KdTree {
     std::uint32_t children = kNone;  // the left child (the right one is children + 1); kNone for a leaf
     std::uint32_t block = kNone;     // leaf only: its LeafBlock
     std::uint32_t count = 0;         // points in this subtree
+    std::uint32_t wide = kNone;      // internal node at a depth multiple of kWideLevels: its Wide
+    std::uint32_t mirror = kNone;    // frontier node of a Wide: that Wide * kWideSlots + slot (its box's copy)
     std::uint16_t frames = 0;        // bit j: wrapped dimension j of the box is in frame 1
     std::uint8_t split_dim = 0;
     std::uint8_t split_frame = 0;  // the split key is the coordinate in this frame
+  };
+  // A wide query node: the boxes of its frontier (the descendants kWideLevels levels down, or the leaves reached
+  // before), structure of arrays [j * kWideSlots + slot], copies of boxes_ kept current by insertion. Lanes >=
+  // slots are ignored by queries.
+  struct alignas(64) Wide {
+    std::array<float, kMaxDof * kWideSlots> lo;
+    std::array<float, kMaxDof * kWideSlots> hi;
+    std::array<std::uint32_t, kWideSlots> child;  // the frontier's node ids
+    std::uint32_t slots = 0;
   };
   struct alignas(64) LeafBlock {
     std::array<float, kMaxDof * kLeafCapacity> coords;  // SoA: coords[j * kLeafCapacity + slot], float, normalised
@@ -213,12 +232,22 @@ class KdTree {
   void collect(std::uint32_t node);
   void build(std::uint32_t node, std::size_t begin, std::size_t end);
   void setLeafBox(std::uint32_t node);
+  // Makes internal node `node` (at a depth multiple of kWideLevels) a wide node and builds the wide nodes below it.
+  void makeWide(std::uint32_t node);
+  // Recomputes the frontier of wide node `node` from the binary tree (mirrors included); frontier nodes that need
+  // a wide node and have none get one (makeWide).
+  void refreshWide(std::uint32_t node);
+  // Copies the box of `node` into its mirror slot, if it has one.
+  void writeMirror(std::uint32_t node);
+  std::uint32_t allocWide();
   // Box of the points idx[0..count) with the shorter frame per wrapped dimension.
   void boxOfRange(std::uint32_t node, const std::uint32_t* idx, std::size_t count);
   void setSplit(std::uint32_t node, int dim);
   [[nodiscard]] double splitKey(std::uint32_t node, double x) const;
   [[nodiscard]] int widestDimension(std::uint32_t node) const;
-  [[nodiscard]] float boxBound(const Box& box, const FloatQuery& fq) const;
+  // Float lower bounds of the squared distances (scaled by scale_) from the query to the frontier boxes of `w`
+  // into lb[0..kWideSlots) (the portable kernel).
+  void wideBounds(const Wide& w, const FloatQuery& fq, float* lb) const;
   // Float lower bounds of the squared distances (scaled by scale_) from the query to the slots of `block` into
   // lb; false (lb unset) if none can be <= thr.
   bool leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr, float* lb) const;
@@ -249,6 +278,9 @@ class KdTree {
   std::vector<LeafBlock> blocks_;
   std::vector<std::uint32_t> free_blocks_;
   std::vector<std::uint32_t> scratch_;  // point indices of a subtree being rebuilt
+  std::vector<Wide> wides_;
+  std::vector<std::uint32_t> free_wides_;
+  std::uint32_t wrap_bits_ = 0;  // bit j: dimension j wraps
   std::uint32_t root_ = kNone;
   std::size_t size_ = 0;
   std::size_t rebuilds_ = 0;
