@@ -641,7 +641,7 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
       lo = lo.min(x);
       hi = hi.max(x);
     }
-    writeMirror(id);
+    writeMirror(id);  // the frontier copy of the box, if any (a plain copy is cheaper than copying changes only)
     ++n.count;
     if (n.children == kNone) break;
     require(depth < kMaxDepth, "depth bound exceeded on insert");
@@ -668,7 +668,21 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     if (depth % kWideLevels == 0) {
       makeWide(id);  // its mirror in the wide node above (if any) is unchanged
     } else {
-      refreshWide(wideAbove(depth));  // the leaf's slot becomes its two children
+      // The leaf's slot becomes its two children (a frontier never exceeds kWideSlots nodes: each node at relative
+      // depth r accounts for 2^(kWideLevels - r) of them).
+      const std::uint32_t mirror = nodes_[id].mirror;
+      require(mirror != kNone, "frontier leaf without a mirror");
+      const std::uint32_t wid = mirror / kWideSlots;
+      const std::uint32_t left = nodes_[id].children;
+      require(wides_[wid].slots < static_cast<std::uint32_t>(kWideSlots), "wide node frontier overflow");
+      nodes_[id].mirror = kNone;
+      wides_[wid].child[mirror % kWideSlots] = left;
+      nodes_[left].mirror = mirror;
+      const std::uint32_t added = wides_[wid].slots++;
+      wides_[wid].child[added] = left + 1;
+      nodes_[left + 1].mirror = wid * static_cast<std::uint32_t>(kWideSlots) + added;
+      writeMirror(left);
+      writeMirror(left + 1);
     }
   }
 
