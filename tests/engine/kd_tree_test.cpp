@@ -640,3 +640,54 @@ TEST_CASE("extreme weights and huge coordinates, outside the float pass's range,
     }
   }
 }
+
+TEST_CASE("wide query nodes stay exact in deep trees through leaf splits and rebuilds at every depth, for every "
+          "kernel",
+          "[engine][kd_tree]") {
+  // Queries step through wide nodes whose frontier boxes are copies kept current by insertion (box growth, leaf
+  // splits, subtree rebuilds at any depth). Deep trees (several wide levels) grown in orders that force many
+  // rebuilds: points along a slowly turning curve through the ±π seam (sorted), then scattered around earlier
+  // points; queries between inserts must match LinearScan and brute force exactly.
+  const int dim = GENERATE(6, 14, 16);
+  const std::uint64_t seed = GENERATE(7U, 8U);
+  CAPTURE(dim, seed);
+  std::mt19937_64 rng(seed * 100U + static_cast<std::uint64_t>(dim));
+  const WeightedWrappedMetric m = makeMetric({dim, true, true}, rng);
+  KdTree tree(m);
+  LinearScan scan(m);
+  std::vector<Eigen::VectorXd> pts;
+  std::vector<Neighbor> out;
+  std::normal_distribution<double> jitter(0.0, 0.02);
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  Eigen::VectorXd a(dim);
+  Eigen::VectorXd b(dim);
+  for (int j = 0; j < dim; ++j) {
+    a[j] = u(rng);
+    b[j] = u(rng);
+  }
+  auto add = [&](const Eigen::VectorXd& p) {
+    REQUIRE(tree.insert(p) == scan.insert(p));
+    pts.push_back(p);
+    if (pts.size() % 61 == 0) {
+      Eigen::VectorXd q = pts[rng() % pts.size()];
+      for (int j = 0; j < dim; ++j) q[j] += 5.0 * jitter(rng);
+      checkAgainstBruteForce(tree, scan, pts, q, 1 + static_cast<int>(rng() % 12), 0.1, out);
+      for (int j = 0; j < dim; ++j) q[j] = u(rng);
+      checkAgainstBruteForce(tree, scan, pts, q, 1, 0.0, out);
+    }
+  };
+  constexpr int kCurve = 3000;
+  for (int i = 0; i < kCurve; ++i) {
+    const double t = 4.0 * static_cast<double>(i) / kCurve;
+    Eigen::VectorXd p(dim);
+    for (int j = 0; j < dim; ++j) p[j] = a[j] + std::sin(t * (1.0 + 0.1 * j)) * b[j] + 0.001 * jitter(rng);
+    add(p);
+  }
+  for (int i = 0; i < 2000; ++i) {
+    Eigen::VectorXd p = pts[rng() % pts.size()];
+    for (int j = 0; j < dim; ++j) p[j] += jitter(rng);
+    add(p);
+  }
+  REQUIRE(tree.rebuildCount() > 0);
+  REQUIRE(tree.depth() >= 2 * KdTree::kWideLevels);  // at least three wide levels were exercised
+}
