@@ -485,19 +485,26 @@ void KdTree::refreshWide(std::uint32_t node) {
   const std::uint32_t w = nodes_[node].wide;
   // The previous frontier loses its mirrors first (some of its nodes may now be interior or freed).
   for (std::uint32_t s = 0; s < wides_[w].slots; ++s) nodes_[wides_[w].child[s]].mirror = kNone;
+  // The frontier: a cut of the subtree found breadth first, expanding every internal node that is not itself a
+  // wide node while the cut has room (a node's expansion adds one slot). Wide nodes below stay frontier nodes, so
+  // their own frontiers remain valid.
   std::array<std::uint32_t, kWideSlots> front{};
   std::array<std::uint32_t, kWideSlots> next{};
   std::size_t count = 1;
   front[0] = node;
-  for (int level = 0; level < kWideLevels; ++level) {
+  for (bool expanded = true; expanded && count < static_cast<std::size_t>(kWideSlots);) {
+    expanded = false;
     std::size_t m = 0;
+    std::size_t room = static_cast<std::size_t>(kWideSlots) - count;
     for (std::size_t i = 0; i < count; ++i) {
       const Node& n = nodes_[front[i]];
-      if (n.children == kNone) {
-        next[m++] = front[i];
-      } else {
+      if (n.children != kNone && (n.wide == kNone || front[i] == node) && room > 0) {
         next[m++] = n.children;
         next[m++] = n.children + 1;
+        --room;
+        expanded = true;
+      } else {
+        next[m++] = front[i];
       }
     }
     front = next;
@@ -657,24 +664,25 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     }
   }
 
-  // Wide nodes sit at depths that are multiples of kWideLevels; `wideAbove(d)` is the one whose frontier region
-  // holds depth d (for d not such a multiple).
-  auto wideAbove = [&path](int d) { return path[static_cast<std::size_t>(d - d % kWideLevels)]; };
+  // The wide node whose frontier region holds the node at path depth d: the nearest wide node above it (the root,
+  // when internal, is one).
+  auto wideAbove = [&](int d) {
+    int i = d - 1;
+    while (nodes_[path[static_cast<std::size_t>(i)]].wide == kNone) --i;
+    return path[static_cast<std::size_t>(i)];
+  };
   Node& leaf = nodes_[id];
   if (leaf.count <= static_cast<std::uint32_t>(kLeafCapacity)) {
     writeSlot(blocks_[leaf.block], static_cast<int>(leaf.count - 1), index);
   } else {
     splitLeaf(id, index);
-    if (depth % kWideLevels == 0) {
-      makeWide(id);  // its mirror in the wide node above (if any) is unchanged
+    const std::uint32_t mirror = nodes_[id].mirror;  // kNone only for the root
+    const std::uint32_t wid = mirror == kNone ? kNone : mirror / kWideSlots;
+    if (wid == kNone || wides_[wid].slots == static_cast<std::uint32_t>(kWideSlots)) {
+      makeWide(id);  // a new wide node with the two new leaves; its slot in the wide node above is unchanged
     } else {
-      // The leaf's slot becomes its two children (a frontier never exceeds kWideSlots nodes: each node at relative
-      // depth r accounts for 2^(kWideLevels - r) of them).
-      const std::uint32_t mirror = nodes_[id].mirror;
-      require(mirror != kNone, "frontier leaf without a mirror");
-      const std::uint32_t wid = mirror / kWideSlots;
+      // The leaf's slot becomes its two children.
       const std::uint32_t left = nodes_[id].children;
-      require(wides_[wid].slots < static_cast<std::uint32_t>(kWideSlots), "wide node frontier overflow");
       nodes_[id].mirror = kNone;
       wides_[wid].child[mirror % kWideSlots] = left;
       nodes_[left].mirror = mirror;
@@ -693,8 +701,9 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
     if (n.count < kMinBalancedSize) break;  // counts only decrease down the path
     const std::uint32_t heavier = std::max(nodes_[n.children].count, nodes_[n.children + 1].count);
     if (static_cast<double>(heavier) > kBalance * static_cast<double>(n.count)) {
+      const bool was_wide = n.wide != kNone;
       rebuild(node);  // frees the wide nodes inside the subtree, the node's own included
-      if (i % kWideLevels == 0) {
+      if (was_wide) {
         makeWide(node);
         writeMirror(node);  // its box was recomputed
       } else {
@@ -1073,8 +1082,9 @@ struct KdTree::Search {
     t.prepareQuery(qn, fq);
     float thr = t.threshold(results.worst(), fq);
     const typename Kernel::Context ctx = Kernel::context(t, fq);
-    // Pending nodes: fewer than kWideSlots per wide level on the current path.
-    constexpr std::size_t kStack = static_cast<std::size_t>(kWideSlots) * (kMaxDepth / kWideLevels + 2);
+    // Pending nodes: at most kWideSlots - 1 per wide node on the current path, which descends >= 1 level per wide
+    // node.
+    constexpr std::size_t kStack = static_cast<std::size_t>(kWideSlots - 1) * kMaxDepth + kWideSlots;
     std::array<std::uint32_t, kStack> stack_node;
     std::array<float, kStack> stack_bound;
     std::size_t sp = 0;
