@@ -929,8 +929,8 @@ struct KdTree::Search {
       for (std::uint32_t s = 0; s < w.slots; ++s) mask |= static_cast<std::uint32_t>(!(wb[s] > thr)) << s;
       return mask;
     }
-    // Continues into the slot of smallest bound (the lowest such slot); pushes the other slots of `mask` in slot
-    // order.
+    // Continues into the slot of smallest bound (the lowest such slot) and pushes the other slots of `mask` ordered
+    // so that they pop by ascending (bound, slot): slot i goes to position #{j : (b_j, j) > (b_i, i)}.
     static std::uint32_t widePick(const float* wb, std::uint32_t mask, const Wide& w, std::uint32_t* stack_node,
                                   float* stack_bound, std::size_t& sp) {
       int best = std::countr_zero(mask);
@@ -938,12 +938,18 @@ struct KdTree::Search {
         const int s = std::countr_zero(m);
         if (wb[s] < wb[best]) best = s;
       }
-      for (std::uint32_t m = mask & ~(1U << static_cast<unsigned>(best)); m != 0; m &= m - 1U) {
-        const auto s = static_cast<std::size_t>(std::countr_zero(m));
-        stack_node[sp] = w.child[s];
-        stack_bound[sp] = wb[s];
-        ++sp;
+      const std::uint32_t rest = mask & ~(1U << static_cast<unsigned>(best));
+      for (std::uint32_t m = rest; m != 0; m &= m - 1U) {
+        const int i = std::countr_zero(m);
+        std::size_t pos = 0;
+        for (std::uint32_t o = rest; o != 0; o &= o - 1U) {
+          const int j = std::countr_zero(o);
+          pos += static_cast<std::size_t>(wb[j] > wb[i] || (wb[j] == wb[i] && j > i));
+        }
+        stack_node[sp + pos] = w.child[static_cast<std::size_t>(i)];
+        stack_bound[sp + pos] = wb[i];
       }
+      sp += static_cast<std::size_t>(std::popcount(rest));
       return w.child[static_cast<std::size_t>(best)];
     }
     static std::uint32_t leafBounds(const KdTree& t, const LeafBlock& block, std::uint32_t count,
@@ -989,7 +995,7 @@ struct KdTree::Search {
       const std::uint32_t slots = w.slots >= 32U ? 0xFFFFFFFFU : (1U << w.slots) - 1U;
       return static_cast<std::uint32_t>(_mm512_cmp_ps_mask(acc, _mm512_set1_ps(thr), _CMP_LE_OQ)) & slots;
     }
-    // As Portable::widePick (same choice), the pushes as two compress-stores.
+    // As Portable::widePick (same choice and order): ranks by vector compares, pushes as two scatters.
     DUET_KD_AVX512_TARGET static std::uint32_t widePick(const float* wb, std::uint32_t mask, const Wide& w,
                                                         std::uint32_t* stack_node, float* stack_bound,
                                                         std::size_t& sp) {
@@ -999,10 +1005,23 @@ struct KdTree::Search {
       const auto at =
           static_cast<std::uint32_t>(_mm512_mask_cmp_ps_mask(live, bounds, _mm512_set1_ps(smallest), _CMP_EQ_OQ));
       const std::uint32_t first = at & (0U - at);
-      const auto rest = static_cast<__mmask16>(mask & ~first);
-      _mm512_mask_compressstoreu_ps(stack_bound + sp, rest, bounds);
-      _mm512_mask_compressstoreu_epi32(stack_node + sp, rest, _mm512_loadu_si512(w.child.data()));
-      sp += static_cast<std::size_t>(std::popcount(static_cast<std::uint32_t>(rest)));
+      const std::uint32_t rest = mask & ~first;
+      if (rest != 0) {
+        alignas(64) std::array<std::int32_t, kWideSlots> rank{};
+        for (std::uint32_t m = rest; m != 0; m &= m - 1U) {
+          const int i = std::countr_zero(m);
+          const __m512 bi = _mm512_set1_ps(wb[i]);
+          const auto greater = static_cast<std::uint32_t>(_mm512_cmp_ps_mask(bounds, bi, _CMP_GT_OQ));
+          const auto equal = static_cast<std::uint32_t>(_mm512_cmp_ps_mask(bounds, bi, _CMP_EQ_OQ));
+          const std::uint32_t above = ~((2U << static_cast<unsigned>(i)) - 1U);  // slots j > i
+          rank[static_cast<std::size_t>(i)] = std::popcount(rest & (greater | (equal & above)));
+        }
+        const __m512i positions = _mm512_load_si512(rank.data());
+        const auto push = static_cast<__mmask16>(rest);
+        _mm512_mask_i32scatter_ps(stack_bound + sp, push, positions, bounds, 4);
+        _mm512_mask_i32scatter_epi32(stack_node + sp, push, positions, _mm512_loadu_si512(w.child.data()), 4);
+        sp += static_cast<std::size_t>(std::popcount(rest));
+      }
       return w.child[static_cast<std::size_t>(std::countr_zero(first))];
     }
     // Bit s: slot s's accumulated bound is <= limit.
