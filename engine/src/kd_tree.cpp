@@ -668,7 +668,10 @@ std::uint32_t KdTree::insert(const Eigen::Ref<const Eigen::VectorXd>& q) {
   // when internal, is one).
   auto wideAbove = [&](int d) {
     int i = d - 1;
-    while (nodes_[path[static_cast<std::size_t>(i)]].wide == kNone) --i;
+    while (nodes_[path[static_cast<std::size_t>(i)]].wide == kNone) {
+      --i;
+      require(i >= 0, "internal root without a wide node");
+    }
     return path[static_cast<std::size_t>(i)];
   };
   Node& leaf = nodes_[id];

@@ -689,5 +689,5 @@ TEST_CASE("wide query nodes stay exact in deep trees through leaf splits and reb
     add(p);
   }
   REQUIRE(tree.rebuildCount() > 0);
-  REQUIRE(tree.depth() >= 2 * KdTree::kWideLevels);  // at least three wide levels were exercised
+  REQUIRE(tree.depth() >= 10);  // deep enough for several wide levels (each frontier holds <= 16 nodes)
 }

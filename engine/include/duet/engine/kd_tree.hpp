@@ -99,10 +99,10 @@ class LinearScan {
 ///   margin for every rounding error (docs/nearest_neighbor.md), and only points whose float bound does not
 ///   exclude them get their exact double distance, computed from the stored originals exactly as LinearScan does.
 ///   Results (indices and distances) are therefore bit-identical to LinearScan's.
-/// - Wide query nodes: queries do not walk the binary tree level by level. Every internal node at a depth that is a
-///   multiple of kWideLevels is a wide node holding, in structure-of-arrays form, the boxes of its frontier (its
-///   descendants kWideLevels levels down, or leaves reached before): one query step bounds up to kWideSlots boxes at
-///   once and continues into the nearest. Insertion keeps these mirrored boxes equal to the binary tree's.
+/// - Wide query nodes: queries do not walk the binary tree level by level. Some internal nodes (the root among them)
+///   are wide nodes holding, in structure-of-arrays form, copies of the boxes of their frontier (a breadth-first cut
+///   of up to kWideSlots nodes below, each a leaf or a wide node): one query step bounds them all at once and
+///   continues into the nearest. Insertion keeps the copies equal to the binary tree's boxes.
 /// - Query kernels: the float pass runs either portable vector code or, selected at run time on CPUs with
 ///   AVX-512F (GCC/clang on x86-64), 512-bit kernels (one register per 16-lane frontier row or leaf row); see
 ///   NeighborKernel. The exact re-check gives the same bits in both, so the answers do not depend on the kernel.
@@ -125,10 +125,8 @@ class KdTree {
   static constexpr std::uint32_t kMinBalancedSize = 4 * kLeafCapacity;
   /// Bound on the depth (root = depth 0) guaranteed by the balance rule for fewer than 2^32 points.
   static constexpr int kMaxDepth = 128;
-  /// Binary levels collapsed into one wide query node (its frontier holds at most 2^kWideLevels nodes).
-  static constexpr int kWideLevels = 4;
-  /// Box slots of a wide query node.
-  static constexpr int kWideSlots = 1 << kWideLevels;
+  /// Box slots of a wide query node (the size of its frontier at most).
+  static constexpr int kWideSlots = 16;
 
   /// An empty tree using `metric`.
   explicit KdTree(const WeightedWrappedMetric& metric);
@@ -194,15 +192,14 @@ class KdTree {
     std::uint32_t children = kNone;  // the left child (the right one is children + 1); kNone for a leaf
     std::uint32_t block = kNone;     // leaf only: its LeafBlock
     std::uint32_t count = 0;         // points in this subtree
-    std::uint32_t wide = kNone;      // internal node at a depth multiple of kWideLevels: its Wide
+    std::uint32_t wide = kNone;      // a wide node: its Wide
     std::uint32_t mirror = kNone;    // frontier node of a Wide: that Wide * kWideSlots + slot (its box's copy)
     std::uint16_t frames = 0;        // bit j: wrapped dimension j of the box is in frame 1
     std::uint8_t split_dim = 0;
     std::uint8_t split_frame = 0;  // the split key is the coordinate in this frame
   };
-  // A wide query node: the boxes of its frontier (the descendants kWideLevels levels down, or the leaves reached
-  // before), structure of arrays [j * kWideSlots + slot], copies of boxes_ kept current by insertion. Lanes >=
-  // slots are ignored by queries.
+  // A wide query node: copies of the boxes of its frontier (a cut of its subtree, each node a leaf or a wide node),
+  // structure of arrays [j * kWideSlots + slot], kept current by insertion. Lanes >= slots are ignored by queries.
   struct alignas(64) Wide {
     std::array<float, kMaxDof * kWideSlots> lo;
     std::array<float, kMaxDof * kWideSlots> hi;
@@ -232,7 +229,7 @@ class KdTree {
   void collect(std::uint32_t node);
   void build(std::uint32_t node, std::size_t begin, std::size_t end);
   void setLeafBox(std::uint32_t node);
-  // Makes internal node `node` (at a depth multiple of kWideLevels) a wide node and builds the wide nodes below it.
+  // Makes internal node `node` a wide node (frontier: refreshWide).
   void makeWide(std::uint32_t node);
   // Recomputes the frontier of wide node `node` from the binary tree (mirrors included); frontier nodes that need
   // a wide node and have none get one (makeWide).
