@@ -99,9 +99,13 @@ class LinearScan {
 ///   margin for every rounding error (docs/nearest_neighbor.md), and only points whose float bound does not
 ///   exclude them get their exact double distance, computed from the stored originals exactly as LinearScan does.
 ///   Results (indices and distances) are therefore bit-identical to LinearScan's.
+/// - Wide query nodes: queries do not walk the binary tree level by level. Some internal nodes (the root among them)
+///   are wide nodes holding, in structure-of-arrays form, copies of the boxes of their frontier (a breadth-first cut
+///   of up to kWideSlots nodes below, each a leaf or a wide node): one query step bounds them all at once and
+///   continues into the nearest. Insertion keeps the copies equal to the binary tree's boxes.
 /// - Query kernels: the float pass runs either portable vector code or, selected at run time on CPUs with
-///   AVX-512F (GCC/clang on x86-64), 512-bit kernels (one register per 16-lane box or leaf row); see
-///   NeighborKernel. The exact re-check is shared, so the answers do not depend on the kernel.
+///   AVX-512F (GCC/clang on x86-64), 512-bit kernels (one register per 16-lane frontier row or leaf row); see
+///   NeighborKernel. The exact re-check gives the same bits in both, so the answers do not depend on the kernel.
 /// - Scapegoat balance: after an insertion the highest subtree whose larger child holds more than kBalance of its
 ///   points (subtrees of >= kMinBalancedSize points) is rebuilt by medians, so depth stays O(log n) for any
 ///   insertion order (a planner inserting along straight edges would otherwise grow chains).
@@ -121,6 +125,8 @@ class KdTree {
   static constexpr std::uint32_t kMinBalancedSize = 4 * kLeafCapacity;
   /// Bound on the depth (root = depth 0) guaranteed by the balance rule for fewer than 2^32 points.
   static constexpr int kMaxDepth = 128;
+  /// Box slots of a wide query node (the size of its frontier at most).
+  static constexpr int kWideSlots = 16;
 
   /// An empty tree using `metric`.
   explicit KdTree(const WeightedWrappedMetric& metric);
@@ -186,9 +192,19 @@ class KdTree {
     std::uint32_t children = kNone;  // the left child (the right one is children + 1); kNone for a leaf
     std::uint32_t block = kNone;     // leaf only: its LeafBlock
     std::uint32_t count = 0;         // points in this subtree
+    std::uint32_t wide = kNone;      // a wide node: its Wide
+    std::uint32_t mirror = kNone;    // frontier node of a Wide: that Wide * kWideSlots + slot (its box's copy)
     std::uint16_t frames = 0;        // bit j: wrapped dimension j of the box is in frame 1
     std::uint8_t split_dim = 0;
     std::uint8_t split_frame = 0;  // the split key is the coordinate in this frame
+  };
+  // A wide query node: copies of the boxes of its frontier (a cut of its subtree, each node a leaf or a wide node),
+  // structure of arrays [j * kWideSlots + slot], kept current by insertion. Lanes >= slots are ignored by queries.
+  struct alignas(64) Wide {
+    std::array<float, kMaxDof * kWideSlots> lo;
+    std::array<float, kMaxDof * kWideSlots> hi;
+    std::array<std::uint32_t, kWideSlots> child;  // the frontier's node ids
+    std::uint32_t slots = 0;
   };
   struct alignas(64) LeafBlock {
     std::array<float, kMaxDof * kLeafCapacity> coords;  // SoA: coords[j * kLeafCapacity + slot], float, normalised
@@ -213,12 +229,22 @@ class KdTree {
   void collect(std::uint32_t node);
   void build(std::uint32_t node, std::size_t begin, std::size_t end);
   void setLeafBox(std::uint32_t node);
+  // Makes internal node `node` a wide node (frontier: refreshWide).
+  void makeWide(std::uint32_t node);
+  // Recomputes the frontier of wide node `node` from the binary tree (mirrors included); frontier nodes that need
+  // a wide node and have none get one (makeWide).
+  void refreshWide(std::uint32_t node);
+  // Copies the box of `node` into its mirror slot, if it has one.
+  void writeMirror(std::uint32_t node);
+  std::uint32_t allocWide();
   // Box of the points idx[0..count) with the shorter frame per wrapped dimension.
   void boxOfRange(std::uint32_t node, const std::uint32_t* idx, std::size_t count);
   void setSplit(std::uint32_t node, int dim);
   [[nodiscard]] double splitKey(std::uint32_t node, double x) const;
   [[nodiscard]] int widestDimension(std::uint32_t node) const;
-  [[nodiscard]] float boxBound(const Box& box, const FloatQuery& fq) const;
+  // Float lower bounds of the squared distances (scaled by scale_) from the query to the frontier boxes of `w`
+  // into lb[0..kWideSlots) (the portable kernel).
+  void wideBounds(const Wide& w, const FloatQuery& fq, float* lb) const;
   // Float lower bounds of the squared distances (scaled by scale_) from the query to the slots of `block` into
   // lb; false (lb unset) if none can be <= thr.
   bool leafBounds(const LeafBlock& block, const FloatQuery& fq, float thr, float* lb) const;
@@ -249,6 +275,9 @@ class KdTree {
   std::vector<LeafBlock> blocks_;
   std::vector<std::uint32_t> free_blocks_;
   std::vector<std::uint32_t> scratch_;  // point indices of a subtree being rebuilt
+  std::vector<Wide> wides_;
+  std::vector<std::uint32_t> free_wides_;
+  std::uint32_t wrap_bits_ = 0;  // bit j: dimension j wraps
   std::uint32_t root_ = kNone;
   std::size_t size_ = 0;
   std::size_t rebuilds_ = 0;
