@@ -135,10 +135,8 @@ PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) 
     rs.interpolation.mode = PredictorMode::kJoint;
     rs.cost = settings_.cost;
     const bool padded = paddedEnds(path);
-    if (padded)
-      r.route = searchRoute(*route_sys_, dual() ? route_swapped_.get() : nullptr, path, rs, *route_ws_, rng_);
-    else
-      r.route = searchRoute(sys, dual(), path, rs, ws_, rng_);
+    const CheckWorld w = checkWorld(padded);
+    r.route = searchRoute(*w.sys, w.swapped, path, rs, w.ws, rng_);
     r.route_padded = padded;
   }
   r.times.route = since(t);
@@ -204,7 +202,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
   if (subdivisions <= 1 || path.size() < 2) return true;
   const BimanualSystem& sys = *problem_.system;
   const InterpolationSettings fine = fineSettings();
-  const bool padded = settings_.route_search && r.route_padded && route_sys_;
+  const bool padded = r.route_padded;  // set only when route search ran on the padded world
   InterpolationCounters counters;
   for (std::size_t k = 1; k < path.size(); ++k) {
     const EdgeOutcome e = interpolateDual(sys, dual(), path[k - 1], path[k], 1.0, fine, ws_, counters,
@@ -222,16 +220,14 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
     // touched it).
     std::vector<VectorX> bridge;
     for (int world = padded ? 0 : 1; world < 2 && !repaired; ++world) {
-      const std::shared_ptr<const BimanualSystem>& wsys = world == 0 ? route_sys_ : problem_.system;
-      const BimanualSystem* wswapped = dual() == nullptr ? nullptr : world == 0 ? route_swapped_.get() : dual();
-      SystemWorkspace& wws = world == 0 ? *route_ws_ : ws_;
+      const CheckWorld cw = checkWorld(world == 0);
       for (std::size_t span = 1; span <= 6 && !repaired; ++span) {
         for (std::size_t back = 0; back <= span && !repaired; ++back) {
           const std::size_t ahead = span - back;
           if (k - 1 < back || k + ahead >= path.size()) continue;
           const std::size_t a = k - 1 - back, b = k + ahead;
           bridge.clear();
-          if (!interpolateDual(*wsys, wswapped, path[a], path[b], 1.0, fine, wws, counters,
+          if (!interpolateDual(*cw.sys, cw.swapped, path[a], path[b], 1.0, fine, cw.ws, counters,
                                [&](const VectorX& q) { bridge.push_back(q); })
                    .reached)
             continue;
@@ -244,8 +240,8 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
         if (repaired) break;
         const std::size_t a = k - 1 >= w ? k - 1 - w : 0;
         const std::size_t b = std::min(path.size() - 1, k + w);
-        if (world == 0 && !(wsys->check(path[a], wws) == StateStatus::kValid &&
-                            wsys->check(path[b], wws) == StateStatus::kValid))
+        if (world == 0 && !(cw.sys->check(path[a], cw.ws) == StateStatus::kValid &&
+                            cw.sys->check(path[b], cw.ws) == StateStatus::kValid))
           continue;
         PlannerSettings ps = settings_.planner;
         ps.interpolation = fine;
@@ -253,7 +249,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
         ps.time_limit = settings_.repair_time_limit;
         ps.reserve_nodes = 2000;
         ps.range = std::min(ps.range, 0.3);  // stay near the blocked step
-        RrtConnectPlanner local_planner(wsys, ps);
+        RrtConnectPlanner local_planner(cw.sys, ps);
         PlanResult lp = local_planner.plan(std::vector<VectorX>{path[a]}, std::vector<VectorX>{path[b]});
         if (lp.status != PlanStatus::kSolved || lp.path.size() < 2) {
           last_failure = std::string(to_string(lp.status)) + (lp.message.empty() ? "" : " (" + lp.message + ")");
@@ -311,6 +307,11 @@ bool Pipeline::paddedEnds(const std::vector<VectorX>& path) {
 
 const BimanualSystem* Pipeline::dual() const { return settings_.planner.dual_chart ? swapped_.get() : nullptr; }
 
+Pipeline::CheckWorld Pipeline::checkWorld(bool padded) {
+  if (!padded) return {problem_.system, dual(), ws_};
+  return {route_sys_, dual() == nullptr ? nullptr : route_swapped_.get(), *route_ws_};
+}
+
 int Pipeline::simplify(std::vector<VectorX>& path) {
   InterpolationSettings is = settings_.planner.interpolation;
   is.mode = settings_.planner.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
@@ -321,10 +322,8 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
     ts.time_limit = settings_.shortcut_time_limit;
     ts.dense_shortcuts = settings_.shortcut_attempts;
     // Taut like route search's routes: on the padded world too when its ends allow.
-    const bool padded = paddedEnds(path);
-    const TighteningStats st =
-        padded ? tightenPath(*route_sys_, dual() ? route_swapped_.get() : nullptr, path, ts, *route_ws_, rng_)
-               : tightenPath(*problem_.system, dual(), path, ts, ws_, rng_);
+    const CheckWorld w = checkWorld(paddedEnds(path));
+    const TighteningStats st = tightenPath(*w.sys, w.swapped, path, ts, w.ws, rng_);
     return st.shortcuts + st.relaxations + st.removals;
   }
   // After route search, keep its clearance too: its taut routes rest on the padded world, and a shortcut made
@@ -343,12 +342,10 @@ InterpolationSettings Pipeline::fineSettings() const {
 bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine,
                          bool padded) {
   InterpolationCounters counters;
-  const BimanualSystem& sys = padded ? *route_sys_ : *problem_.system;
-  const BimanualSystem* swapped = dual() == nullptr ? nullptr : padded ? route_swapped_.get() : dual();
-  SystemWorkspace& ws = padded ? *route_ws_ : ws_;
+  const CheckWorld w = checkWorld(padded);
   const VectorX* prev = &first;
   for (const VectorX& q : states) {
-    if (!interpolateDual(sys, swapped, *prev, q, 1.0, fine, ws, counters, [](const VectorX&) {}).reached)
+    if (!interpolateDual(*w.sys, w.swapped, *prev, q, 1.0, fine, w.ws, counters, [](const VectorX&) {}).reached)
       return false;
     prev = &q;
   }
@@ -358,9 +355,7 @@ bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& state
 int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
                        int attempts, double time_limit, bool padded) {
   const BimanualSystem& sys = *problem_.system;
-  const BimanualSystem& check_sys = padded ? *route_sys_ : sys;
-  const BimanualSystem* swapped = dual() == nullptr ? nullptr : padded ? route_swapped_.get() : dual();
-  SystemWorkspace& ws = padded ? *route_ws_ : ws_;
+  const CheckWorld w = checkWorld(padded);
   const CostMeter meter(sys, settings_.cost);
   InterpolationCounters counters;
   const auto t0 = Clock::now();
@@ -374,7 +369,7 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
     if (i > j) std::swap(i, j);
     if (j - i < 2) continue;
     segment.clear();
-    const EdgeOutcome e = interpolateDual(check_sys, swapped, path[i], path[j], 1.0, is, ws, counters,
+    const EdgeOutcome e = interpolateDual(*w.sys, w.swapped, path[i], path[j], 1.0, is, w.ws, counters,
                                           [&](const VectorX& q) { segment.push_back(q); });
     if (!e.reached) continue;
     const double new_len = meter.distance(path[i], segment.front()) + meter.length(segment);

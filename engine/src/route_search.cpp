@@ -125,7 +125,8 @@ class ChainRelaxer {
     for (int sub = 0;; ++sub) {
       for (bool moved_any = true; moved_any && budget_left_();) {
         moved_any = false;
-        for (std::size_t k = 1; k + 1 < c.corners.size() && budget_left_(); ++k) moved_any = relax(c, k, budget_left_) || moved_any;
+        for (std::size_t k = 1; k + 1 < c.corners.size() && budget_left_(); ++k)
+          moved_any = relax(c, k, budget_left_) || moved_any;
       }
       shortcut(c, budget_left_);
       if (sub >= s_.max_subdivisions || !budget_left_()) break;
@@ -645,6 +646,37 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
   avoid.resize(static_cast<std::size_t>(M), 0);
   for (int i = 0; i < M; ++i) h[static_cast<std::size_t>(i)] = metric.distance(C[static_cast<std::size_t>(i)], C[1]);
   };
+  RouteSearchStatus result = RouteSearchStatus::kNoRoute;
+  double factor = std::min(s.informed_factor, c_max / dist);
+  // Rounds of samples in growing informed sets; when none holds a route, a last search with the input path
+  // in the roadmap (it always holds one).
+  bool grown_out = false;
+  for (int round = 0;; ++round) {
+    const bool fallback = round >= s.rounds || grown_out;
+    if (fallback && (path_added || !(s.path_spacing > 0.0))) break;
+    const auto t_round = Clock::now();
+    if (fallback) {
+      add_path();
+    } else {
+      ++stats.rounds;
+      stats.factor = factor;
+      draw(factor, s.samples);
+    }
+    const auto t_sampled = Clock::now();
+    stats.time_sampling += seconds(t_round, t_sampled);
+
+    build_graph();
+    const auto t_graph = Clock::now();
+    stats.time_graph += seconds(t_sampled, t_graph);
+    result = lazy_search();
+    stats.time_search += seconds(t_graph, Clock::now());
+    if (result != RouteSearchStatus::kNoRoute || fallback || out_of_time()) break;
+    grown_out = factor >= c_max / dist;
+    factor = std::min(factor * s.growth, c_max / dist);
+  }
+  if (result == RouteSearchStatus::kNoRoute && out_of_time()) result = RouteSearchStatus::kTimeLimit;
+  if (result != RouteSearchStatus::kImproved) return fail(result);
+
   // The route as a chain of corners joined by its checked edges, relaxed.
   auto budget_left = [&] { return !out_of_time() && stats.edge_checks < s.max_edge_checks; };
   auto lift_coords = [&](const Eigen::VectorXd& cx, const VectorX& like, VectorX& q_out) {
@@ -684,38 +716,6 @@ RouteSearchStats searchRoute(const BimanualSystem& sys, const BimanualSystem* sw
     return chain;
   };
   auto chain_cost = [](const Chain& c) { return std::accumulate(c.cost.begin(), c.cost.end(), 0.0); };
-
-  RouteSearchStatus result = RouteSearchStatus::kNoRoute;
-  double factor = std::min(s.informed_factor, c_max / dist);
-  // Rounds of samples in growing informed sets; when none holds a route, a last search with the input path
-  // in the roadmap (it always holds one).
-  bool grown_out = false;
-  for (int round = 0;; ++round) {
-    const bool fallback = round >= s.rounds || grown_out;
-    if (fallback && (path_added || !(s.path_spacing > 0.0))) break;
-    const auto t_round = Clock::now();
-    if (fallback) {
-      add_path();
-    } else {
-      ++stats.rounds;
-      stats.factor = factor;
-      draw(factor, s.samples);
-    }
-    const auto t_sampled = Clock::now();
-    stats.time_sampling += seconds(t_round, t_sampled);
-
-    build_graph();
-    const auto t_graph = Clock::now();
-    stats.time_graph += seconds(t_sampled, t_graph);
-    result = lazy_search();
-    stats.time_search += seconds(t_graph, Clock::now());
-    if (result != RouteSearchStatus::kNoRoute || fallback || out_of_time()) break;
-    grown_out = factor >= c_max / dist;
-    factor = std::min(factor * s.growth, c_max / dist);
-  }
-  if (result == RouteSearchStatus::kNoRoute && out_of_time()) result = RouteSearchStatus::kTimeLimit;
-  if (result != RouteSearchStatus::kImproved) return fail(result);
-
   stats.route_edges = static_cast<int>(route.size()) - 1;
   for (std::size_t k = 1; k < route.size(); ++k)
     stats.cost_graph += checked[static_cast<std::size_t>(

@@ -153,6 +153,14 @@ class Pipeline {
   [[nodiscard]] const BimanualSystem* dual() const;  // the second chart when the planner walks both
   // True when the padded world (route_clearance) exists and both ends of `path` keep its clearance.
   bool paddedEnds(const std::vector<VectorX>& path);
+  // What a stage validates on: the padded world (route_sys_ must exist) or the problem's own, with the second
+  // chart when the planner walks both and a workspace on that world.
+  struct CheckWorld {
+    const std::shared_ptr<const BimanualSystem>& sys;
+    const BimanualSystem* swapped;
+    SystemWorkspace& ws;
+  };
+  [[nodiscard]] CheckWorld checkWorld(bool padded);
   // The planner's interpolation in joint mode with its step divided by segment_check_subdivisions.
   [[nodiscard]] InterpolationSettings fineSettings() const;
   // True when every step first -> states[0] -> states[1] ... passes the fine segment check (on the padded
