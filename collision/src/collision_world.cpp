@@ -496,15 +496,16 @@ Eigen::Isometry3d CollisionWorld::shapePose(const CollisionContext& ctx, int i) 
   return X;
 }
 
-bool CollisionWorld::pairCollides(const CandidatePair& pair, const CollisionContext& ctx) const {
+bool CollisionWorld::pairWithin(const CandidatePair& pair, const CollisionContext& ctx, double pad,
+                               double reach2) const {
   const CollisionContext::ShapePose& PA = ctx.poses_[pair.a];
   const CollisionContext::ShapePose& PB = ctx.poses_[pair.b];
   // Pre-test: bounding sphere vs bounding sphere, or (static b) a's bounding sphere vs b's local box.
   if (pair.b_static) {
     const CollisionShape& B = shapes_[pair.b];
     const Eigen::Vector3d c = PB.R.transpose() * (PA.c - PB.p) - B.box_center;
-    if (narrow::pointBoxDistance2(c, B.box_half) > pair.reach2) return false;
-  } else if ((PA.c - PB.c).squaredNorm() > pair.reach2) {
+    if (narrow::pointBoxDistance2(c, B.box_half) > reach2) return false;
+  } else if ((PA.c - PB.c).squaredNorm() > reach2) {
     return false;
   }
   const std::uint16_t ia = pair.swapped ? pair.b : pair.a;
@@ -513,7 +514,6 @@ bool CollisionWorld::pairCollides(const CandidatePair& pair, const CollisionCont
   const CollisionShape& B = shapes_[ib];
   const CollisionContext::ShapePose& QA = ctx.poses_[ia];
   const CollisionContext::ShapePose& QB = ctx.poses_[ib];
-  const double pad = padding_;
   switch (pair.narrow) {
     case narrow::kSphereSphere: {
       const double r = A.radius + B.radius + pad;
@@ -538,6 +538,10 @@ bool CollisionWorld::pairCollides(const CandidatePair& pair, const CollisionCont
           .intersect;
     }
   }
+}
+
+bool CollisionWorld::pairCollides(const CandidatePair& pair, const CollisionContext& ctx) const {
+  return pairWithin(pair, ctx, padding_, pair.reach2);
 }
 
 double CollisionWorld::pairDistance(const CandidatePair& pair, const CollisionContext& ctx) const {
@@ -598,6 +602,32 @@ bool CollisionWorld::isValid(const Eigen::Ref<const VectorX>& q_left, const Eige
     if (bodyPairCollides(body_pairs_[k], ctx)) {
       ctx.last_hit_ = k;
       return false;
+    }
+  }
+  return true;
+}
+
+bool CollisionWorld::isClear(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                             CollisionContext& ctx, double moving_distance, double scene_distance) const {
+  updatePoses(q_left, q_right, ctx);
+  for (const CandidateBodyPair& bp : body_pairs_) {
+    const double distance = bp.cls == PairClass::kScene ? scene_distance : moving_distance;
+    const Eigen::Vector3d& ca = ctx.body_c_[bp.a];
+    const double ra = bodies_[bp.a].bound_radius;
+    if (bp.b_static) {
+      const CollisionShape& B = shapes_[pairs_[bp.begin].b];
+      const CollisionContext::ShapePose& PB = ctx.poses_[pairs_[bp.begin].b];
+      const Eigen::Vector3d c = PB.R.transpose() * (ca - PB.p) - B.box_center;
+      if (narrow::pointBoxDistance2(c, B.box_half) > (ra + distance) * (ra + distance)) continue;
+    } else {
+      const double reach = ra + bodies_[bp.b].bound_radius + distance;
+      if ((ca - ctx.body_c_[bp.b]).squaredNorm() > reach * reach) continue;
+    }
+    for (std::uint32_t i = bp.begin; i < bp.end; ++i) {
+      const CandidatePair& p = pairs_[i];
+      const double rA = shapes_[p.a].bound_radius + distance;
+      const double reach = p.b_static ? rA : rA + shapes_[p.b].bound_radius;
+      if (pairWithin(p, ctx, distance, reach * reach)) return false;
     }
   }
   return true;

@@ -57,8 +57,9 @@ Pipeline::Pipeline(const Problem& problem, PipelineSettings settings)
       swapped_(makeRoleSwapped(*problem.system)),
       settings_(settings),
       ws_(problem.system->world(), settings.planner.seed),
-      rng_(settings.planner.seed) {
-  if ((settings_.route_search || settings_.tighten) && settings_.route_clearance > 0.0) {
+      rng_(settings.planner.seed),
+      verifier_(*problem.system, settings.acceptance) {
+  if (settings_.route_clearance > 0.0) {
     const double padding = problem.world->padding() + settings_.route_clearance;
     route_sys_ = problem.route_system && problem.route_system->world().padding() == padding
                      ? problem.route_system
@@ -123,21 +124,23 @@ PipelineResult Pipeline::process(std::vector<VectorX> path) { return process(std
 PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) {
   PipelineResult r;
   const auto t0 = Clock::now();
+  capped_.clear();
   rng_.seed(seed);  // a replanned attempt's own: its route search and shortcuts differ too
   const BimanualSystem& sys = *problem_.system;
   unwrapPath(sys, path);
   r.raw_length = pathLength(sys, path);
   auto t = Clock::now();
   r.route.status = RouteSearchStatus::kNoBudget;
+  // Post-processing keeps route_clearance where the ends allow it: its taut paths then leave the acceptance room
+  // for the motion between samples.
+  r.route_padded = paddedEnds(path);
   if (settings_.route_search && settings_.planner.sampler == SamplerMode::kJoint) {
     RouteSearchSettings rs = settings_.route;
     rs.interpolation = settings_.planner.interpolation;
     rs.interpolation.mode = PredictorMode::kJoint;
     rs.cost = settings_.cost;
-    const bool padded = paddedEnds(path);
-    const CheckWorld w = checkWorld(padded);
+    const CheckWorld w = checkWorld(r.route_padded);
     r.route = searchRoute(*w.sys, w.swapped, path, rs, w.ws, rng_);
-    r.route_padded = padded;
   }
   r.times.route = since(t);
   t = Clock::now();
@@ -150,6 +153,7 @@ PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) 
     r.length = pathLength(sys, path);
     r.path = path;
     r.status = PipelineStatus::kDiscontinuity;
+    r.capped = capped_;
     r.times.total = since(t0);
     return r;
   }
@@ -160,11 +164,11 @@ PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) 
   r.path = path;
   if (!free) {
     r.status = PipelineStatus::kCollision;
+    r.capped = capped_;
     r.times.total = since(t0);
     return r;
   }
   retimeAndVerify(path, r);
-  retimeSlowerIfOverLimits(path, r);
   // The spline rounds the corners of the path and can pass closer to obstacles than the states it
   // interpolates. When the sampled trajectory collides, halve the spacing of the states (constraint-aware
   // re-interpolation of every pair) and retime again: the spline's deviation shrinks with the spacing.
@@ -189,10 +193,10 @@ PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) 
     r.trajectory = SampledTrajectory{};
     r.max_residual_position = r.max_residual_rotation = 0.0;
     retimeAndVerify(path, r);
-    retimeSlowerIfOverLimits(path, r);
     ++r.densify_retries;
     r.path = path;
   }
+  r.capped = capped_;
   r.times.total = since(t0);
   return r;
 }
@@ -247,10 +251,12 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
         ps.interpolation = fine;
         ps.seed = settings_.planner.seed ^ (0xa24baed4963ee407ULL * (k + 1)) ^ w;
         ps.time_limit = settings_.repair_time_limit;
+        ps.max_iterations = static_cast<std::uint64_t>(std::max(1, settings_.repair_iterations));
         ps.reserve_nodes = 2000;
         ps.range = std::min(ps.range, 0.3);  // stay near the blocked step
         RrtConnectPlanner local_planner(cw.sys, ps);
         PlanResult lp = local_planner.plan(std::vector<VectorX>{path[a]}, std::vector<VectorX>{path[b]});
+        if (lp.status == PlanStatus::kTimeout) noteCap("repair planning");
         if (lp.status != PlanStatus::kSolved || lp.path.size() < 2) {
           last_failure = std::string(to_string(lp.status)) + (lp.message.empty() ? "" : " (" + lp.message + ")");
           continue;
@@ -280,21 +286,23 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
   return true;
 }
 
-void Pipeline::retimeSlowerIfOverLimits(const std::vector<VectorX>& path, PipelineResult& r) {
-  // TOPP-RA meets the limits at its gridpoints and its guard bounds the excess between them, but where a
-  // grid interval spans a knot of the path spline the excess can exceed the sampled check's tolerance.
-  // Retime with the limits scaled by the measured excess (then once more, tighter) before giving up.
+void Pipeline::retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResult& r) {
+  // TOPP-RA meets the limits at its gridpoints and its guard bounds the excess between them; what remains (the
+  // resampling error of the executed path, an interval across a knot) shows in the finite differences of the
+  // exported positions. Retime with the limits scaled by the measured excess (then twice more, tighter).
   const ToppraSettings original = settings_.toppra;
-  for (int attempt = 0; attempt < 2 && r.status == PipelineStatus::kLimitViolated &&
-                        (r.max_velocity_ratio > 1.0 || r.max_acceleration_ratio > 1.0);
+  // A ratio far above 1 is a jump in the samples, not a timing excess: slowing down would not cure it.
+  constexpr double kLargestTimingExcess = 1.5;
+  for (int attempt = 0; attempt < 3 && r.status == PipelineStatus::kLimitViolated &&
+                        (r.max_velocity_ratio > 1.0 || r.max_acceleration_ratio > 1.0) &&
+                        r.max_velocity_ratio < kLargestTimingExcess && r.max_acceleration_ratio < kLargestTimingExcess;
        ++attempt) {
-    const double margin = attempt == 0 ? 0.995 : 0.97;
+    const double margin = attempt == 0 ? 0.999 : attempt == 1 ? 0.99 : 0.95;
     if (r.max_velocity_ratio > 1.0) settings_.toppra.velocity_scale *= margin / r.max_velocity_ratio;
     if (r.max_acceleration_ratio > 1.0) settings_.toppra.acceleration_scale *= margin / r.max_acceleration_ratio;
-    r.trajectory = SampledTrajectory{};
     r.max_residual_position = r.max_residual_rotation = 0.0;
     r.max_velocity_ratio = r.max_acceleration_ratio = 0.0;
-    retimeAndVerify(path, r);
+    retimeSpline(executed, r);
     ++r.slowdowns;
   }
   settings_.toppra = original;
@@ -303,6 +311,11 @@ void Pipeline::retimeSlowerIfOverLimits(const std::vector<VectorX>& path, Pipeli
 bool Pipeline::paddedEnds(const std::vector<VectorX>& path) {
   return route_sys_ && !path.empty() && route_sys_->check(path.front(), *route_ws_) == StateStatus::kValid &&
          route_sys_->check(path.back(), *route_ws_) == StateStatus::kValid;
+}
+
+void Pipeline::noteCap(const char* stage) {
+  if (capped_.find(stage) != std::string::npos) return;
+  capped_ += (capped_.empty() ? "" : ", ") + std::string(stage);
 }
 
 const BimanualSystem* Pipeline::dual() const { return settings_.planner.dual_chart ? swapped_.get() : nullptr; }
@@ -324,12 +337,13 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
     // Taut like route search's routes: on the padded world too when its ends allow.
     const CheckWorld w = checkWorld(paddedEnds(path));
     const TighteningStats st = tightenPath(*w.sys, w.swapped, path, ts, w.ws, rng_);
+    if (st.status == TighteningStatus::kTimeLimit) noteCap("tightening");
     return st.shortcuts + st.relaxations + st.removals;
   }
   // After route search, keep its clearance too: its taut routes rest on the padded world, and a shortcut made
   // on the problem's own world grazed a shelf there (a collision at a 1 kHz sample that replanning repeated).
   return shortcut(path, is, settings_.segment_check_subdivisions > 1 ? &fine : nullptr, settings_.shortcut_attempts,
-                  settings_.shortcut_time_limit, settings_.route_search && paddedEnds(path));
+                  settings_.shortcut_time_limit, paddedEnds(path));
 }
 
 InterpolationSettings Pipeline::fineSettings() const {
@@ -361,8 +375,12 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
   const auto t0 = Clock::now();
   int accepted = 0;
   std::vector<VectorX> segment;
-  for (int attempt = 0; attempt < attempts && since(t0) < time_limit; ++attempt) {
+  for (int attempt = 0; attempt < attempts; ++attempt) {
     if (path.size() < 3) break;
+    if (since(t0) >= time_limit) {
+      noteCap("shortcuts");
+      break;
+    }
     const std::size_t n = path.size();
     std::size_t i = static_cast<std::size_t>(rng_() % n);
     std::size_t j = static_cast<std::size_t>(rng_() % n);
@@ -463,22 +481,40 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
   r.message.clear();
   r.spline_deviation = false;
   const BimanualSystem& sys = *problem_.system;
-  const int n = sys.dof(), nL = sys.leaderDof(), nF = sys.followerDof();
-  auto t = Clock::now();
-  Eigen::MatrixXd W(n, static_cast<Eigen::Index>(path.size()));
+  const auto t = Clock::now();
+  Eigen::MatrixXd W(sys.dof(), static_cast<Eigen::Index>(path.size()));
   for (std::size_t k = 0; k < path.size(); ++k) W.col(static_cast<Eigen::Index>(k)) = path[k];
-  PathSpline spline;
-  Trajectory traj;
+  PathSpline executed;
   if (path.size() >= 2) {
-    const PathStatus ps = spline.build(W);
-    if (ps != PathStatus::kOk && ps != PathStatus::kZeroLength) {
-      r.status = PipelineStatus::kRetimingFailed;
-      r.message = std::string("path spline: ") + to_string(ps);
+    r.executed = buildExecutedPath(sys, swapped_.get(), W, settings_.resample_step, ws_, executed);
+    if (!r.executed.ok) {
+      r.status = path.size() >= 2 && r.executed.message.rfind("path spline", 0) == 0 ? PipelineStatus::kRetimingFailed
+                                                                                     : PipelineStatus::kDiscontinuity;
+      r.message = r.executed.message;
+      r.times.retime += since(t);
       return;
     }
+  } else {
+    (void)executed.build(W.replicate(1, 2));  // a single state: a zero-length path
+  }
+  r.times.retime += since(t);
+  retimeSpline(executed, r);
+  retimeSlowerIfOverLimits(executed, r);
+}
+
+void Pipeline::retimeSpline(const PathSpline& spline, PipelineResult& r) {
+  r.message.clear();
+  r.spline_deviation = false;
+  r.trajectory = SampledTrajectory{};
+  const BimanualSystem& sys = *problem_.system;
+  const int n = sys.dof();
+  auto t = Clock::now();
+  Trajectory traj;
+  const bool moving = spline.valid() && spline.length() > 0.0;
+  if (moving) {
     const Toppra toppra(RetimingLimits{sys.velocityLimits(), sys.accelerationLimits()}, settings_.toppra);
     const ToppraResult res = toppra.retime(spline, toppra_ws_);
-    if (res.status != ToppraStatus::kOk && res.status != ToppraStatus::kZeroLengthPath) {
+    if (res.status != ToppraStatus::kOk) {
       r.status = PipelineStatus::kRetimingFailed;
       const bool staged = res.status == ToppraStatus::kInfeasibleAtStage || res.status == ToppraStatus::kStalledAtStage;
       r.message = std::string("TOPP-RA: ") + to_string(res.status) + (staged ? " " + std::to_string(res.stage) : "") +
@@ -493,14 +529,16 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
       return;
     }
   }
-  r.times.retime = since(t);
+  r.times.retime += since(t);
   t = Clock::now();
   SampledTrajectory& out = r.trajectory;
-  if (path.size() < 2) {
+  if (!moving) {
     out.time = {0.0};
-    out.q = W;
+    out.q.resize(n, 1);
+    if (spline.valid()) spline.position(0.0, out.q.col(0));
     out.qd = Eigen::MatrixXd::Zero(n, 1);
     out.qdd = Eigen::MatrixXd::Zero(n, 1);
+    r.time_scale = 1.0;
   } else {
     const int count = traj.sampleCount(settings_.control_rate);
     if (count > settings_.max_samples) {
@@ -516,85 +554,57 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
     out.q.resize(n, count);
     out.qd.resize(n, count);
     out.qdd.resize(n, count);
-    const TrajectoryStatus ts = traj.sampleAtRate(out.time, out.q, out.qd, out.qdd, settings_.control_rate);
+    const TrajectoryStatus ts = traj.sampleOnGrid(out.time, out.q, out.qd, out.qdd, settings_.control_rate);
     if (ts != TrajectoryStatus::kOk) {
       r.status = PipelineStatus::kRetimingFailed;
       r.message = std::string("sampling: ") + to_string(ts);
       return;
     }
+    r.time_scale = traj.gridTimeScale(settings_.control_rate);
   }
   r.duration = out.time.back();
-  // The follower is re-solved from each leader sample (warm IK from the previous sample), so every sample
-  // satisfies the constraint at IK tolerance; the spline's follower value is only the predictor.
-  // The seed is the spline's follower value at the sample (within ~1e-5 rad of the solution on dense paths).
-  // Where the path runs on the other chart (the follower near its singular set), the follower's sample is
-  // kept and the leader re-solved instead (projectOnConstraint).
+  // Every sample is put exactly on the constraint by the same chart rule that built the executed path; the
+  // spline runs through projected points at resample_step, so the correction is far below what the
+  // finite-difference checks can see.
   for (int k = 0; k < out.size(); ++k) {
-    if (!projectOnConstraint(sys, dual(), out.q.col(k), ws_)) {
+    if (!projectOnManifold(sys, swapped_.get(), out.q.col(k), ws_)) {
       r.status = PipelineStatus::kResidualViolated;
       r.message = "re-solve on the constraint failed at sample " + std::to_string(k) + " (t = " +
                   std::to_string(out.time[static_cast<std::size_t>(k)]) + " s)";
-      r.times.sample = since(t);
+      r.times.sample += since(t);
       return;
     }
   }
-  r.times.sample = since(t);
+  r.times.sample += since(t);
   t = Clock::now();
-  // Final acceptance.
-  Eigen::VectorXd last_checked = out.q.col(0);
-  for (int k = 0; k < out.size(); ++k) {
-    const VectorX q = out.q.col(k);
-    const ConstraintResidual res = sys.residual(q);
-    r.max_residual_position = std::max(r.max_residual_position, res.position_error);
-    r.max_residual_rotation = std::max(r.max_residual_rotation, res.rotation_error);
-    const double tk = out.time[static_cast<std::size_t>(k)];
-    if (res.position_error > settings_.residual_tolerance || res.rotation_error > settings_.residual_tolerance) {
-      r.status = PipelineStatus::kResidualViolated;
-      r.message = "residual " + std::to_string(res.position_error) + " m / " + std::to_string(res.rotation_error) +
-                  " rad at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
-      r.times.verify = since(t);
-      return;
-    }
-    if (!sys.leaderModel().withinLimits(q.head(nL), 1e-9) || !sys.followerModel().withinLimits(q.tail(nF), 1e-9)) {
+  r.acceptance = verifier_.verify(SampleView{out.time, out.q, out.qd, out.qdd}, ws_);
+  const AcceptanceReport& a = r.acceptance;
+  r.max_residual_position = a.max_residual_position;
+  r.max_residual_rotation = a.max_residual_rotation;
+  r.max_velocity_ratio = a.max_velocity_ratio;
+  r.max_acceleration_ratio = a.max_acceleration_ratio;
+  r.times.verify += since(t);
+  r.message = a.message;
+  switch (a.failed) {
+    case AcceptanceCheck::kPassed: r.status = PipelineStatus::kVerified; break;
+    case AcceptanceCheck::kInvalidInput:
+    case AcceptanceCheck::kResidual: r.status = PipelineStatus::kResidualViolated; break;
+    case AcceptanceCheck::kPositionLimit:
       r.status = PipelineStatus::kLimitViolated;
-      r.message = "position limit exceeded at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
       r.spline_deviation = true;
-      r.times.verify = since(t);
-      return;
-    }
-    const bool due = k == 0 || k + 1 == out.size() ||
-                     (out.q.col(k) - last_checked).cwiseAbs().maxCoeff() >= settings_.collision_resolution;
-    if (due) {
-      last_checked = out.q.col(k);
-      sys.toLeftRight(q, ws_.q_left, ws_.q_right);
-      if (!sys.world().isValid(ws_.q_left, ws_.q_right, ws_.collision)) {
-        CollisionReport report;
-        sys.world().check(ws_.q_left, ws_.q_right, ws_.collision, report);
-        r.spline_deviation = true;
-        r.status = PipelineStatus::kCollision;
-        r.message = "collision at sample " + std::to_string(k) + " (t = " + std::to_string(tk) + " s)";
-        if (!report.pairs.empty()) r.message += ": " + report.pairs.front().first + " vs " + report.pairs.front().second;
-        r.times.verify = since(t);
-        return;
-      }
-    }
+      break;
+    case AcceptanceCheck::kVelocity:
+    case AcceptanceCheck::kAcceleration:
+    case AcceptanceCheck::kStep:
+    case AcceptanceCheck::kVelocityConsistency:
+    case AcceptanceCheck::kAccelerationConsistency: r.status = PipelineStatus::kLimitViolated; break;
+    case AcceptanceCheck::kCollision:
+    case AcceptanceCheck::kClearance:
+    case AcceptanceCheck::kBetweenSamples:
+      r.status = PipelineStatus::kCollision;
+      r.spline_deviation = true;
+      break;
   }
-  if (out.size() > 1) {
-    const LimitCheckReport lim = checkSampledLimits(out.time, out.qd, out.qdd,
-                                                    RetimingLimits{sys.velocityLimits(), sys.accelerationLimits()},
-                                                    settings_.limit_tolerance);
-    r.max_velocity_ratio = lim.max_velocity_ratio;
-    r.max_acceleration_ratio = lim.max_acceleration_ratio;
-    if (lim.status != LimitCheckStatus::kOk) {
-      r.status = PipelineStatus::kLimitViolated;
-      r.message = std::string(to_string(lim.status)) + " on " + sys.jointName(lim.joint) + " at t = " +
-                  std::to_string(lim.time) + " s (" + std::to_string(lim.value) + " vs limit " + std::to_string(lim.limit) + ")";
-      r.times.verify = since(t);
-      return;
-    }
-  }
-  r.times.verify = since(t);
-  r.status = PipelineStatus::kVerified;
 }
 
 }  // namespace duet

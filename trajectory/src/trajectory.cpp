@@ -128,6 +128,34 @@ TrajectoryStatus Trajectory::sampleAtRate(std::span<double> times, Eigen::Ref<Ei
   return TrajectoryStatus::kOk;
 }
 
+double Trajectory::gridTimeScale(double rate_hz) const {
+  const int count = sampleCount(rate_hz);
+  if (count < 2 || !(duration() > 0.0)) return 1.0;
+  return std::min(1.0, duration() * rate_hz / static_cast<double>(count - 1));
+}
+
+TrajectoryStatus Trajectory::sampleOnGrid(std::span<double> times, Eigen::Ref<Eigen::MatrixXd> q,
+                                          Eigen::Ref<Eigen::MatrixXd> qd, Eigen::Ref<Eigen::MatrixXd> qdd,
+                                          double rate_hz) const {
+  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) return TrajectoryStatus::kBadRate;
+  if (!valid()) return TrajectoryStatus::kNotRetimed;
+  const int count = sampleCount(rate_hz);
+  const int n = dof();
+  if (static_cast<int>(times.size()) < count || q.cols() < count || qd.cols() < count || qdd.cols() < count ||
+      q.rows() != n || qd.rows() != n || qdd.rows() != n) {
+    return TrajectoryStatus::kStorageTooSmall;
+  }
+  const double lambda = gridTimeScale(rate_hz);
+  for (int k = 0; k < count; ++k) {
+    const double t = static_cast<double>(k) / rate_hz;
+    times[static_cast<std::size_t>(k)] = t;
+    sample(k + 1 == count ? duration() : lambda * t, q.col(k), qd.col(k), qdd.col(k));
+    qd.col(k) *= lambda;
+    qdd.col(k) *= lambda * lambda;
+  }
+  return TrajectoryStatus::kOk;
+}
+
 LimitCheckReport checkSampledLimits(std::span<const double> times, const Eigen::Ref<const Eigen::MatrixXd>& qd,
                                     const Eigen::Ref<const Eigen::MatrixXd>& qdd, const RetimingLimits& limits,
                                     double tol) {

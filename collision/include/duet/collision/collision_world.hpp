@@ -170,6 +170,12 @@ class CollisionWorld {
   /// q_left/q_right sizes equal the arms' dof; ctx made from this world. No heap allocation.
   [[nodiscard]] bool isValid(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
                              CollisionContext& ctx) const;
+  /// True when no pair with an obstacle is closer than `scene_distance` and no other candidate pair closer than
+  /// `moving_distance` (m, >= 0; used instead of the world's padding), with the same pre-tests and kernels as
+  /// isValid: one world answers clearance questions at any distance (the acceptance of a trajectory). Scans the
+  /// pairs in their stored order. No heap allocation.
+  [[nodiscard]] bool isClear(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                             CollisionContext& ctx, double moving_distance, double scene_distance) const;
   /// Same test, naming the colliding body pairs in `report` (the first found, or all). Allocates (names).
   void check(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right, CollisionContext& ctx,
              CollisionReport& report, ReportMode mode = ReportMode::kFirst) const;
@@ -213,6 +219,8 @@ class CollisionWorld {
   CollisionWorld() = default;
   BodyPairReport describe(const CandidatePair& p) const;
   double pairDistance(const CandidatePair& pair, const CollisionContext& ctx) const;
+  // The narrow phase of one pair with padding `pad`, after its pre-test against the squared threshold reach2.
+  bool pairWithin(const CandidatePair& pair, const CollisionContext& ctx, double pad, double reach2) const;
   void orderPairs(const CollisionWorldOptions& options);
   void rebuildPairs(const std::vector<std::vector<std::uint32_t>>& shape_order);
 

@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "duet/engine/acceptance.hpp"
 #include "duet/engine/planner.hpp"
+#include "duet/engine/executed_path.hpp"
 #include "duet/engine/route_search.hpp"
 #include "duet/engine/problem.hpp"
 #include "duet/trajectory/toppra.hpp"
@@ -41,20 +43,24 @@ struct PipelineSettings {
   /// (iiwa followers only; others measure kCSpace) is Cohn et al.'s 8-D measure, the one IK-GCS optimises.
   PathCost cost = PathCost::kCSpace;
   int shortcut_attempts = 150;       ///< random shortcut attempts
-  double shortcut_time_limit = 0.05; ///< s, wall-time budget of shortcutting
+  /// s, wall-time cap of shortcutting (and of tightening). The attempts are the budget: the cap only stops a
+  /// run on a machine far slower than expected, and a run that hits it says so (PipelineResult::capped).
+  double shortcut_time_limit = 2.0;
   double control_rate = kDefaultControlRate;  ///< Hz
   /// Largest number of samples a trajectory may have (600 000 = 10 min at 1 kHz, ~200 MB for 14 joints):
   /// a longer one (e.g. from absurdly small velocity limits) is refused with kRetimingFailed before any
   /// sample storage is allocated.
   int max_samples = 600000;
   ToppraSettings toppra;
-  /// Relative tolerance of the sampled velocity/acceleration check (|qd| <= (1 + tol) v_max).
-  double limit_tolerance = 1e-3;
-  /// Residual accepted at every sample (m and rad).
-  double residual_tolerance = 1e-10;
-  /// Collision resolution of the final check: a sample is checked whenever some joint moved more than this
-  /// (rad) since the last checked sample; the last sample is always checked.
-  double collision_resolution = 0.01;
+  /// The final acceptance (acceptance.hpp), run on the samples exactly as exported: residual, position limits,
+  /// finite-difference velocity and acceleration, per-sample steps, derivative consistency, and collision at
+  /// every sample with the motion between samples covered. Its `clearance` (m) is the distance every
+  /// configuration of the executed motion keeps; the default, 0.5 mm, leaves the iiwa shelves' endpoints (2.8 mm
+  /// from the table) valid.
+  AcceptanceSettings acceptance = defaultAcceptance();
+  /// Resampling step (rad of path chord length) of the executed path (executed_path.hpp): the spline the retimer
+  /// bounds runs through the projected motion at least this densely.
+  double resample_step = 0.01;
   /// When the sampled trajectory collides or passes a position limit (the spline cuts a corner or
   /// overshoots), the path is re-interpolated with half the step and retimed, up to this many times.
   int densify_retries = 3;
@@ -66,8 +72,16 @@ struct PipelineSettings {
   int segment_check_subdivisions = 4;
   /// A blocked step is repaired by a fine walk between nearby states on either side of it (up to 6 steps
   /// apart), else by planning locally at the fine step between path states on either side of it (windows of
-  /// 4, 16 and 64 states), each local plan within this wall time (s).
-  double repair_time_limit = 0.1;
+  /// 4, 16 and 64 states), each local plan within repair_iterations RRT-Connect iterations (the budget) and
+  /// this wall time (s, the outer cap).
+  double repair_time_limit = 1.0;
+  int repair_iterations = 4000;
+
+  static AcceptanceSettings defaultAcceptance() {
+    AcceptanceSettings a;
+    a.clearance = 0.0005;
+    return a;
+  }
 };
 
 enum class PipelineStatus {
@@ -105,7 +119,7 @@ struct PipelineResult {
   int discontinuities_found = 0, discontinuities_fixed = 0;
   int shortcuts = 0;
   RouteSearchStats route;           ///< what route search did (status kNoBudget when it was off)
-  bool route_padded = false;        ///< route search validated on the padded world (route_clearance)
+  bool route_padded = false;        ///< post-processing validated on the padded world (route_clearance)
   int replans = 0;                  ///< replans after failed final checks
   /// Why each replanned attempt failed, in order ("<status>: <message>"); size() == replans.
   std::vector<std::string> failed_attempts;
@@ -114,6 +128,12 @@ struct PipelineResult {
   int repairs = 0;                  ///< of those, steps replaced by a local plan
   int repairs_padded = 0;           ///< of those, made on the padded world (after route search there)
   int slowdowns = 0;                ///< retimings with scaled limits after a sampled limit excess
+  double time_scale = 1.0;          ///< the uniform slow-down that put the end on the control grid (<= 1)
+  AcceptanceReport acceptance;      ///< the final acceptance of the exported samples (the last attempt's)
+  ExecutedPathReport executed;      ///< the spline of the executed motion the retimer bounded
+  /// A wall-clock cap (planner time limit, shortcut or repair caps) stopped a stage: the result then depends on
+  /// the machine's speed. Names the stages.
+  std::string capped;
   /// The last check failed where the spline left the path's states: a sample in collision or beyond a
   /// position limit (cured by re-interpolating the path denser, densify_retries).
   bool spline_deviation = false;
@@ -171,7 +191,10 @@ class Pipeline {
   // `padded` (route_sys_ must exist); returns the accepted count.
   int shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
                int attempts, double time_limit, bool padded);
-  void retimeSlowerIfOverLimits(const std::vector<VectorX>& path, PipelineResult& r);
+  void retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResult& r);
+  // Retimes the executed-path spline, samples it on the control grid, projects every sample and runs the
+  // acceptance into r.
+  void retimeSpline(const PathSpline& executed, PipelineResult& r);
 
   Problem problem_;
   std::shared_ptr<const BimanualSystem> swapped_;  // the same problem with the other arm leading
@@ -182,6 +205,9 @@ class Pipeline {
   std::unique_ptr<SystemWorkspace> route_ws_;
   std::mt19937_64 rng_;
   ToppraWorkspace toppra_ws_;
+  TrajectoryVerifier verifier_;
+  std::string capped_;  // stages of the current process() stopped by a wall-clock cap
+  void noteCap(const char* stage);
 };
 
 }  // namespace duet

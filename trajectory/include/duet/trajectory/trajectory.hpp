@@ -66,6 +66,17 @@ class Trajectory {
                                               Eigen::Ref<Eigen::MatrixXd> qd, Eigen::Ref<Eigen::MatrixXd> qdd,
                                               double rate_hz = kDefaultControlRate) const;
 
+  /// The uniform slow-down lambda = T / T_grid <= 1 that makes the duration land on the control grid:
+  /// T_grid = (sampleCount(rate_hz) - 1) / rate_hz >= T. 1 for a zero-length trajectory or a bad rate.
+  [[nodiscard]] double gridTimeScale(double rate_hz = kDefaultControlRate) const;
+  /// Samples on the uniform grid t_k = k / rate_hz, k = 0 .. sampleCount(rate_hz) - 1, of the trajectory slowed
+  /// uniformly by gridTimeScale(rate_hz) = lambda: q(lambda t_k), lambda qd(lambda t_k), lambda^2 qdd(lambda t_k).
+  /// Every time step is exactly one period (a controller's clock), the last sample is the end at rest, and the
+  /// limits still hold (the motion is only slower). Storage as sampleAtRate. Allocation-free.
+  [[nodiscard]] TrajectoryStatus sampleOnGrid(std::span<double> times, Eigen::Ref<Eigen::MatrixXd> q,
+                                              Eigen::Ref<Eigen::MatrixXd> qd, Eigen::Ref<Eigen::MatrixXd> qdd,
+                                              double rate_hz = kDefaultControlRate) const;
+
  private:
   [[nodiscard]] int interval(double t) const;
   PathSpline path_;
