@@ -310,8 +310,8 @@ TEST_CASE("pipelines on all three setups give verified trajectories with the res
       }
       REQUIRE(r.trajectory.qd.col(0).cwiseAbs().maxCoeff() <= 1e-9);
       REQUIRE(r.trajectory.qd.col(r.trajectory.size() - 1).cwiseAbs().maxCoeff() <= 1e-9);
-      REQUIRE(r.max_velocity_ratio <= 1.0 + s.limit_tolerance);
-      REQUIRE(r.max_acceleration_ratio <= 1.0 + s.limit_tolerance);
+      REQUIRE(r.max_velocity_ratio <= 1.0 + s.acceptance.limit_tolerance);
+      REQUIRE(r.max_acceleration_ratio <= 1.0 + s.acceptance.limit_tolerance);
       REQUIRE(std::abs(r.trajectory.time.back() - r.duration) <= 1e-12);
     }
     REQUIRE(verified >= 1);

@@ -121,7 +121,7 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
   Problem p = problem.value();
   PipelineSettings proto;
   proto.route_search = opt.route_search;
-  if (opt.route_search) p.route_system = withExtraPadding(p, proto.route_clearance);  // once, shared by every run
+  p.route_system = withExtraPadding(p, proto.route_clearance);  // once, shared by every run
   auto key = [&](const std::string& name, EndpointSpec& e) {
     const auto& q = setup_json.value().at("key_configurations").at(name);
     e.left.resize(7);
@@ -150,9 +150,20 @@ int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir)
       PipelineSettings settings = makeSettings(q);
       settings.route_search = opt.route_search;
       settings.cost = opt.cost;
+      if (opt.clearance >= 0.0) settings.acceptance.clearance = opt.clearance;
       Pipeline pipe(p, settings);
       const PipelineResult r = pipe.run(makeEndpoint(q.start), makeEndpoint(q.goal));
       const bool ok = r.status == PipelineStatus::kVerified;
+      if (ok && !opt.trajectories_dir.empty()) {
+        std::string error;
+        const std::string file = (std::filesystem::path(opt.trajectories_dir) /
+                                  ("iiwa_shelves__" + std::string(from) + "_" + to + "_seed" + std::to_string(s) + ".csv"))
+                                     .string();
+        if (!writeTextFile(file, trajectoryCsv(*p.system, r.trajectory), error)) {
+          std::cerr << "duet: " << error << "\n";
+          return kExitBadInput;
+        }
+      }
       const double length_qt = armAngleSpaceLength(*p.system, r.path);
       ++row.runs;
       std::cerr << row.name << " seed " << s << ": " << to_string(r.status) << " plan " << fmt(r.times.plan * 1e3, 1)
@@ -403,6 +414,7 @@ struct RunRecord {
   std::uint64_t iterations = 0;
   std::size_t nodes = 0;
   int failure_index = -1;
+  std::string csv;  ///< the verified trajectory's CSV (only with --trajectories)
 };
 
 /// 64-bit FNV-1a over raw bytes.
@@ -464,10 +476,11 @@ void recordPipeline(const PipelineResult& r, RunRecord& rec) {
   }
 }
 
-RunRecord runDuet(const Problem& problem, const PipelineSettings& settings, const Query& q) {
+RunRecord runDuet(const Problem& problem, const PipelineSettings& settings, const Query& q, bool keep_csv) {
   Pipeline pipe(problem, settings);
   const PipelineResult r = pipe.run(makeEndpoint(q.start), makeEndpoint(q.goal));
   RunRecord rec;
+  if (keep_csv && r.status == PipelineStatus::kVerified) rec.csv = trajectoryCsv(*problem.system, r.trajectory);
   rec.solved = r.plan.status == PlanStatus::kSolved;
   recordPipeline(r, rec);
   rec.t_plan = r.times.plan;
@@ -616,8 +629,8 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
         return kExitBadInput;
       }
       cell.problem = std::move(p).value();
-      if (opt.route_search)  // once per cell, shared by its runs
-        cell.problem.route_system = withExtraPadding(cell.problem, PipelineSettings{}.route_clearance);
+      // The padded world of post-processing, once per cell, shared by its runs.
+      cell.problem.route_system = withExtraPadding(cell.problem, PipelineSettings{}.route_clearance);
       const nlohmann::json& list = rd.require(cj, "queries", path);
       const int n = opt.quick ? std::min<int>(3, static_cast<int>(list.size())) : static_cast<int>(list.size());
       for (int k = 0; k < n; ++k) {
@@ -672,7 +685,24 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       if (method == Method::kBaseline) settings.route_search = false;  // the paper's method, as published
       // Results independent of machine load: shortcutting bounded by its attempt count only.
       if (opt.deterministic) settings.shortcut_time_limit = std::numeric_limits<double>::infinity();
-      RunRecord rec = method == Method::kBaseline ? runBaseline(cell.problem, settings, q) : runDuet(cell.problem, settings, q);
+      if (opt.clearance >= 0.0) settings.acceptance.clearance = opt.clearance;
+      const bool keep_csv = !opt.trajectories_dir.empty() && method == Method::kDuet;
+      RunRecord rec = method == Method::kBaseline ? runBaseline(cell.problem, settings, q)
+                                                  : runDuet(cell.problem, settings, q, keep_csv);
+      if (!rec.csv.empty()) {
+        // Named <setup>_<scene kind>_<constraint>__q<index>.csv, after the checker's spec of the cell.
+        const std::string csv_file =
+            (std::filesystem::path(opt.trajectories_dir) /
+             (std::filesystem::path(q.setup_file).stem().string() + "_" + cell.scene_kind + "_" + cell.constraint +
+              "__q" + std::to_string(cell.queries[job.query].second) + ".csv"))
+                .string();
+        std::string error;
+        if (!writeTextFile(csv_file, rec.csv, error)) {
+          std::lock_guard<std::mutex> lock(print);
+          std::cerr << "duet: " << error << "\n";
+        }
+        rec.csv.clear();
+      }
       {
         std::lock_guard<std::mutex> lock(print);
         ++done;

@@ -17,6 +17,8 @@ struct IiwaBenchOptions {
   double min_success = 0.0;  ///< exit 1 below this success rate (0..1)
   bool route_search = true;  ///< route search in the pipeline (the lengths compared with IK-GCS)
   PathCost cost = PathCost::kArmAngle;  ///< what route search and shortcutting minimise (IK-GCS: the 8-D measure)
+  double clearance = -1.0;   ///< m kept along every motion; < 0 = the library's default
+  std::string trajectories_dir;  ///< "" or a directory for the CSV of every verified run
 };
 int benchIiwaShelves(const IiwaBenchOptions& opt, const std::string& robots_dir);
 
@@ -39,6 +41,8 @@ struct PlatformBenchOptions {
   bool deterministic = false;     ///< shortcutting bounded by its attempt count only (no wall-clock budget)
   bool route_search = false;      ///< route search in duet's pipeline (not the baseline's); C-space cost
   std::string ompl_log_dir;       ///< "" or a directory for OMPL benchmark logs (one file per cell)
+  double clearance = -1.0;        ///< m kept along every motion; < 0 = the library's default
+  std::string trajectories_dir;   ///< "" or a directory for the CSV of every verified duet run
 };
 int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_dir);
 

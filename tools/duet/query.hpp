@@ -26,6 +26,8 @@ inline constexpr int kExitBadInput = 2;    ///< bad command line or input file
 /// memory; below the minimum the per-sample verification would leave long stretches unchecked.
 inline constexpr double kMinControlRate = 1.0;
 inline constexpr double kMaxControlRate = 100000.0;
+/// Largest clearance a query may ask for (m): more than any gap between a held object and the arms.
+inline constexpr double kMaxClearance = 0.05;
 
 /// A start or goal as written in a query: a configuration (left/right) or a leader tool pose in world.
 struct EndpointSpec {
@@ -54,6 +56,7 @@ struct Query {
   bool route_search = false;  ///< route search before simplification (joint sampler only)
   PathCost cost = PathCost::kCSpace;  ///< the length route search and shortcutting minimise
   double control_rate = kDefaultControlRate;  ///< Hz
+  std::optional<double> clearance;  ///< m kept by every configuration of the motion (default: the library's)
 };
 
 /// Resolves a file name of a query: "robots/<rest>" against `robots_dir`, other relative names against the
@@ -167,6 +170,11 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
           if (c == "c_space") out.cost = PathCost::kCSpace;
           else if (c == "arm_angle") out.cost = PathCost::kArmAngle;
           else rd.fail(f, c, "must be \"c_space\" or \"arm_angle\"");
+        } else if (k == "clearance") {
+          const double c = rd.number(o, k, "options");
+          if (!(c >= 0.0 && c <= kMaxClearance))
+            rd.fail(f, v.dump(), "must be a distance in m in [0, " + std::to_string(kMaxClearance) + "]");
+          out.clearance = c;
         } else if (k == "control_rate") {
           out.control_rate = rd.positive(o, k, "options");
           if (out.control_rate < kMinControlRate || out.control_rate > kMaxControlRate)
@@ -244,6 +252,7 @@ inline PipelineSettings makeSettings(const Query& q) {
   s.route_search = q.route_search;
   s.cost = q.cost;
   s.control_rate = q.control_rate;
+  if (q.clearance) s.acceptance.clearance = *q.clearance;
   return s;
 }
 

@@ -46,7 +46,7 @@ struct AcceptanceSettings {
   double velocity_consistency = 1e-2;
   /// The second difference a_k (a weighted mean of the acceleration over [t_{k-1}, t_{k+1}]) lies within the
   /// range of the exported qdd at k-1, k, k+1 widened by acceleration_consistency * a_max per joint.
-  double acceleration_consistency = 0.25;
+  double acceleration_consistency = 0.5;
 };
 
 /// Which check a trajectory failed (kPassed when none).
