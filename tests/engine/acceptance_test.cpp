@@ -1,0 +1,274 @@
+// The final acceptance checks what is exported, exactly as exported, and the pipeline's trajectories pass it.
+// The laws here are computed independently of TrajectoryVerifier where they concern the pipeline (finite
+// differences written out again, collisions by the world's own queries on dense interpolations).
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "duet/engine/acceptance.hpp"
+#include "duet/engine/executed_path.hpp"
+#include "duet/engine/pipeline.hpp"
+#include "engine_fixtures.hpp"
+
+using namespace duet;
+using duet::test::keyConfiguration;
+using duet::test::loadSetup;
+
+namespace {
+// The largest |v|/v_max, |a|/a_max and |dq|/(v_max dt) of the positions' finite differences, and the largest
+// |qd - v|/v_max, written independently of the verifier (central differences on the sample times).
+struct Differences {
+  double velocity = 0.0, acceleration = 0.0, step = 0.0, velocity_mismatch = 0.0;
+};
+Differences differences(const BimanualSystem& sys, const SampledTrajectory& t) {
+  Differences d;
+  const int N = t.size();
+  for (int j = 0; j < sys.dof(); ++j) {
+    const double vmax = sys.velocityLimits()[j], amax = sys.accelerationLimits()[j];
+    for (int k = 0; k + 1 < N; ++k) {
+      const double h = t.time[k + 1] - t.time[k];
+      d.step = std::max(d.step, std::abs(t.q(j, k + 1) - t.q(j, k)) / (vmax * h));
+      if (k == 0) continue;
+      const double h0 = t.time[k] - t.time[k - 1];
+      const double s0 = (t.q(j, k) - t.q(j, k - 1)) / h0, s1 = (t.q(j, k + 1) - t.q(j, k)) / h;
+      const double v = (s1 * h0 + s0 * h) / (h0 + h);
+      d.velocity = std::max(d.velocity, std::abs(v) / vmax);
+      d.acceleration = std::max(d.acceleration, std::abs(2.0 * (s1 - s0) / (h0 + h)) / amax);
+      d.velocity_mismatch = std::max(d.velocity_mismatch, std::abs(t.qd(j, k) - v) / vmax);
+    }
+  }
+  return d;
+}
+
+// The smallest distance over `steps` points of the joint-space line between every two consecutive samples.
+double denseClearance(const BimanualSystem& sys, const SampledTrajectory& t, int steps, SystemWorkspace& ws) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k + 1 < t.size(); ++k) {
+    for (int i = 0; i <= steps; ++i) {
+      const VectorX q = t.q.col(k) + (t.q.col(k + 1) - t.q.col(k)) * (static_cast<double>(i) / steps);
+      sys.toLeftRight(q, ws.q_left, ws.q_right);
+      best = std::min(best, sys.world().minimumDistance(ws.q_left, ws.q_right, ws.collision).distance);
+    }
+  }
+  return best;
+}
+}  // namespace
+
+TEST_CASE("what the pipeline exports on the iiwa shelves passes its own limits as finite differences, with no "
+          "blip where the follower crosses its singular set, qd consistent with the positions, every sample clear") {
+  // The three committed queries as `duet plan` runs them (seed 1 of bottom->top crossed the follower's elbow
+  // singularity q4 = 0 with a 217x acceleration spike on the re-solved follower before the executed path).
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  SystemWorkspace ws(sys.world());
+  const std::pair<const char*, const char*> queries[] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
+  int verified = 0;
+  for (const auto& [from, to] : queries) {
+    for (std::uint64_t seed : {1u, 2u}) {
+      PipelineSettings s;
+      s.planner.seed = seed;
+      s.planner.time_limit = 30.0 * test::kTimeScale;
+      Pipeline pipe(p, s);
+      const PipelineResult r = pipe.run(keyConfiguration(p, from), keyConfiguration(p, to));
+      INFO(from << " -> " << to << " seed " << seed << ": " << to_string(r.status) << " " << r.message);
+      REQUIRE(r.status == PipelineStatus::kVerified);
+      ++verified;
+      const SampledTrajectory& t = r.trajectory;
+      const Differences d = differences(sys, t);
+      CHECK(d.velocity <= 1.0);
+      CHECK(d.acceleration <= 1.0);
+      CHECK(d.step <= 1.0);
+      CHECK(d.velocity_mismatch <= s.acceptance.velocity_consistency);
+      // A uniform control grid: every step exactly one period.
+      for (int k = 0; k + 1 < t.size(); ++k) REQUIRE(t.time[k + 1] - t.time[k] == Approx(1e-3).epsilon(1e-9));
+      // Every sample keeps the clearance, and so does the motion between samples (checked densely).
+      CHECK(denseClearance(sys, t, 4, ws) >= s.acceptance.clearance);
+      // Both ends are exact and at rest.
+      REQUIRE(t.qd.col(0).cwiseAbs().maxCoeff() == 0.0);
+      REQUIRE(t.qd.col(t.size() - 1).cwiseAbs().maxCoeff() <= 1e-12);
+    }
+  }
+  REQUIRE(verified == 6);
+}
+
+TEST_CASE("the acceptance accepts a trajectory only when the motion between its samples keeps the clearance; "
+          "sparser samples of the same motion are refused, naming the check, the pair and the sample") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  SystemWorkspace ws(sys.world());
+  PipelineSettings s;
+  s.planner.seed = 3;
+  Pipeline pipe(p, s);
+  const PipelineResult r = pipe.run(keyConfiguration(p, "middle"), keyConfiguration(p, "bottom"));
+  REQUIRE(r.status == PipelineStatus::kVerified);
+  // Only the geometry is under test here: limits and derivative consistency are switched off.
+  AcceptanceSettings a;
+  a.limit_tolerance = 1e9;
+  a.velocity_consistency = a.acceleration_consistency = 1e9;
+  a.clearance = 0.0005;
+  TrajectoryVerifier verifier(sys, a);
+  int refused = 0, accepted = 0;
+  for (int stride : {1, 5, 20, 60, 150}) {
+    SampledTrajectory t;
+    const int n = (r.trajectory.size() - 1) / stride + 1;
+    t.time.resize(n);
+    t.q.resize(sys.dof(), n);
+    for (int k = 0; k < n; ++k) {
+      t.time[k] = 1e-3 * k;
+      t.q.col(k) = r.trajectory.q.col(k * stride);
+    }
+    t.qd = Eigen::MatrixXd::Zero(sys.dof(), n);
+    t.qdd = Eigen::MatrixXd::Zero(sys.dof(), n);
+    const AcceptanceReport rep = verifier.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws);
+    INFO("stride " << stride << ": " << to_string(rep.failed) << " " << rep.message);
+    if (rep.passed()) {
+      ++accepted;
+      CHECK(denseClearance(sys, t, 8, ws) >= a.clearance);
+    } else {
+      ++refused;
+      REQUIRE((rep.failed == AcceptanceCheck::kBetweenSamples || rep.failed == AcceptanceCheck::kCollision ||
+               rep.failed == AcceptanceCheck::kClearance));
+      REQUIRE(rep.sample >= 0);
+      REQUIRE(!rep.pair.empty());
+      REQUIRE(rep.message.find("sample " + std::to_string(rep.sample)) != std::string::npos);
+    }
+  }
+  REQUIRE(accepted >= 1);  // the exported samples themselves
+  REQUIRE(refused >= 1);   // far enough apart, the samples no longer cover the motion past the shelves
+}
+
+TEST_CASE("the acceptance finds each defect of the exported samples where it is: a position spike, time "
+          "compression, a joint beyond its limit, a residual, inconsistent velocities") {
+  const Problem p = loadSetup("dual_gen3", "gen3_sparse");
+  const BimanualSystem& sys = *p.system;
+  SystemWorkspace ws(sys.world());
+  PipelineSettings s;
+  s.planner.seed = 5;
+  Pipeline pipe(p, s);
+  std::mt19937_64 rng(11);
+  VectorX a, b;
+  REQUIRE(sys.randomValidState(rng, ws, a));
+  REQUIRE(sys.randomValidState(rng, ws, b));
+  const PipelineResult r = pipe.run(Endpoint::configuration(a.head(7), a.tail(7)), Endpoint::configuration(b.head(7), b.tail(7)));
+  INFO(to_string(r.status) << ": " << r.message);
+  REQUIRE(r.status == PipelineStatus::kVerified);
+  TrajectoryVerifier verifier(sys, s.acceptance);
+  AcceptanceSettings lenient_settings = s.acceptance;
+  lenient_settings.residual_tolerance = 1e3;  // single-joint edits break the constraint: look past it
+  TrajectoryVerifier lenient(sys, lenient_settings);
+  const SampledTrajectory& good = r.trajectory;
+  const AcceptanceReport base = verifier.verify(SampleView{good.time, good.q, good.qd, good.qdd}, ws);
+  REQUIRE(base.passed());
+  const int N = good.size();
+  for (int trial = 0; trial < 20; ++trial) {
+    const int k = 2 + static_cast<int>(rng() % static_cast<std::uint64_t>(N - 4));
+    const int j = static_cast<int>(rng() % static_cast<std::uint64_t>(sys.dof()));
+    INFO("trial " << trial << " sample " << k << " joint " << j);
+    {  // a 0.1 mrad spike: an acceleration far above the limit at that joint and sample (velocity below its)
+      SampledTrajectory t = good;
+      t.q(j, k) += 1e-4;
+      REQUIRE(verifier.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws).failed == AcceptanceCheck::kResidual);
+      const AcceptanceReport rep = lenient.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws);
+      // The acceleration, or the velocity where the joint already runs near its limit.
+      REQUIRE((rep.failed == AcceptanceCheck::kAcceleration || rep.failed == AcceptanceCheck::kVelocity));
+      REQUIRE(rep.joint == j);
+      REQUIRE(std::abs(rep.sample - k) <= 1);
+    }
+    {  // beyond the upper limit by 1e-3 rad at one sample
+      SampledTrajectory t = good;
+      if (std::isfinite(sys.upper()[j])) {
+        t.q(j, k) = sys.upper()[j] + 1e-3;
+        const AcceptanceReport rep = lenient.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws);
+        REQUIRE(rep.failed == AcceptanceCheck::kPositionLimit);
+        REQUIRE(rep.joint == j);
+        REQUIRE(rep.sample == k);
+        REQUIRE(rep.value == Approx(1e-3));
+      }
+    }
+    {  // the exported velocity off by 5 % of the limit at one sample
+      SampledTrajectory t = good;
+      t.qd(j, k) += 0.05 * sys.velocityLimits()[j];
+      const AcceptanceReport rep = verifier.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws);
+      REQUIRE(rep.failed == AcceptanceCheck::kVelocityConsistency);
+      REQUIRE(rep.joint == j);
+      REQUIRE(rep.sample == k);
+    }
+  }
+  {  // time compressed to 0.3x: velocity above its limit, named with its joint
+    SampledTrajectory t = good;
+    for (double& x : t.time) x *= 0.3;
+    const AcceptanceReport rep = verifier.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws);
+    REQUIRE(rep.failed == AcceptanceCheck::kVelocity);
+    REQUIRE(rep.joint >= 0);
+    REQUIRE(rep.message.find(sys.jointName(rep.joint)) != std::string::npos);
+  }
+  {  // sizes that disagree: refused as invalid, never read out of bounds
+    SampledTrajectory t = good;
+    t.time.pop_back();
+    REQUIRE(verifier.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws).failed == AcceptanceCheck::kInvalidInput);
+  }
+}
+
+TEST_CASE("the executed path runs through the planner's states bit for bit and through projected points on the "
+          "constraint in between; projection keeps the follower's chart off the singular sets") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  SystemWorkspace ws(sys.world());
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    PlannerSettings ps;
+    ps.seed = seed;
+    RrtConnectPlanner planner(p.system, ps);
+    const PlanResult plan = planner.plan(keyConfiguration(p, "bottom"), keyConfiguration(p, "top"));
+    REQUIRE(plan.status == PlanStatus::kSolved);
+    Eigen::MatrixXd W(sys.dof(), static_cast<Eigen::Index>(plan.path.size()));
+    for (std::size_t k = 0; k < plan.path.size(); ++k) W.col(static_cast<Eigen::Index>(k)) = plan.path[k];
+    PathSpline exec;
+    const ExecutedPathReport rep = buildExecutedPath(sys, swapped.get(), W, 0.01, ws, exec);
+    INFO("seed " << seed << ": " << rep.message);
+    REQUIRE(rep.ok);
+    REQUIRE(rep.samples >= static_cast<int>(plan.path.size()));
+    REQUIRE(rep.max_correction < 0.02);
+    // Every knot of the executed spline is on the constraint; the planner's states are among them exactly.
+    VectorX q(sys.dof());
+    for (const double s : exec.knots()) {
+      exec.position(s, q);
+      const ConstraintResidual res = sys.residual(q);
+      REQUIRE(res.position_error <= 1e-10);
+      REQUIRE(res.rotation_error <= 1e-10);
+    }
+    exec.position(0.0, q);
+    REQUIRE(q == plan.path.front());
+    exec.position(exec.length(), q);
+    REQUIRE(q == plan.path.back());
+  }
+}
+
+TEST_CASE("the same query and seed give bitwise the same trajectory on an idle and on a loaded machine") {
+  const Problem iiwa = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  PipelineSettings s;
+  s.planner.seed = 4;
+  auto run = [&] {
+    Pipeline pipe(iiwa, s);
+    return pipe.run(keyConfiguration(iiwa, "top"), keyConfiguration(iiwa, "middle"));
+  };
+  const PipelineResult idle = run();
+  REQUIRE(idle.status == PipelineStatus::kVerified);
+  REQUIRE(idle.capped.empty());
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> load;
+  for (int i = 0; i < 3; ++i)
+    load.emplace_back([&] {
+      volatile double x = 0.0;
+      while (!stop.load()) x = x + std::sqrt(x + 1.0);
+    });
+  const PipelineResult loaded = run();
+  stop = true;
+  for (auto& t : load) t.join();
+  REQUIRE(loaded.status == PipelineStatus::kVerified);
+  REQUIRE(loaded.trajectory.q.cols() == idle.trajectory.q.cols());
+  REQUIRE(loaded.trajectory.q == idle.trajectory.q);
+  REQUIRE(loaded.trajectory.qd == idle.trajectory.qd);
+}
