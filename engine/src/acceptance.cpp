@@ -32,9 +32,9 @@ std::string num(double v) {
   return buf;
 }
 
-// Records the first failure of a check (the report keeps the first failed check in enum order).
+// Records a failure: the report keeps the first failed check in enum order and, within it, the worst value.
 void fail(AcceptanceReport& r, AcceptanceCheck c, int sample, int joint, double time, double value, double limit) {
-  if (r.failed != AcceptanceCheck::kPassed && r.failed <= c) return;
+  if (r.failed != AcceptanceCheck::kPassed && (r.failed < c || (r.failed == c && value <= r.value))) return;
   r.failed = c;
   r.sample = sample;
   r.joint = joint;

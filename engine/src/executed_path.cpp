@@ -7,29 +7,59 @@
 
 namespace duet {
 
-bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
-                       SystemWorkspace& ws, double max_shift) {
+namespace {
+// Re-solves the arm of `chart` in q (into `out`); the correction (rad, inf norm), or infinity on failure.
+double resolve(const BimanualSystem& sys, const BimanualSystem* swapped, const Eigen::Ref<const Eigen::VectorXd>& q,
+               ProjectionChart chart, SystemWorkspace& ws, VectorX& out) {
   const int nL = sys.leaderDof(), nF = sys.followerDof();
-  const VectorX q_L = q.head(nL);
-  const VectorX seed_F = q.tail(nF);
-  VectorX out_F(nF);
-  double move_F = std::numeric_limits<double>::infinity();
-  if (sys.lift(q_L, seed_F, ws, out_F) == IkStatus::kSolved) move_F = (out_F - seed_F).cwiseAbs().maxCoeff();
-  if (move_F <= kNegligibleCorrection || swapped == nullptr) {
-    if (!(move_F <= max_shift)) return false;
-    q.tail(nF) = out_F;
+  if (chart == ProjectionChart::kFollower) {
+    out.resize(nF);
+    if (sys.lift(q.head(nL), q.tail(nF), ws, out) != IkStatus::kSolved) return std::numeric_limits<double>::infinity();
+    return (out - q.tail(nF)).cwiseAbs().maxCoeff();
+  }
+  if (swapped == nullptr) return std::numeric_limits<double>::infinity();
+  out.resize(nL);
+  if (swapped->lift(q.tail(nF), q.head(nL), ws, out) != IkStatus::kSolved) return std::numeric_limits<double>::infinity();
+  return (out - q.head(nL)).cwiseAbs().maxCoeff();
+}
+
+void apply(const BimanualSystem& sys, ProjectionChart chart, const VectorX& part, Eigen::Ref<Eigen::VectorXd> q) {
+  if (chart == ProjectionChart::kFollower) q.tail(sys.followerDof()) = part;
+  else q.head(sys.leaderDof()) = part;
+}
+
+ProjectionChart otherChart(ProjectionChart c) {
+  return c == ProjectionChart::kFollower ? ProjectionChart::kLeader : ProjectionChart::kFollower;
+}
+}  // namespace
+
+bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
+                       SystemWorkspace& ws, ProjectionChart& chart, double max_shift, double singular_margin) {
+  if (singular_margin > 0.0 && swapped != nullptr) {
+    // The re-solved arm near its singular set, the other regular: drive the singular arm instead.
+    const int nL = sys.leaderDof(), nF = sys.followerDof();
+    const bool follower_singular = sys.followerWithinSingularMargin(q.tail(nF), singular_margin, ws);
+    const bool leader_singular = swapped->followerWithinSingularMargin(q.head(nL), singular_margin, ws);
+    if (chart == ProjectionChart::kFollower && follower_singular && !leader_singular) chart = ProjectionChart::kLeader;
+    else if (chart == ProjectionChart::kLeader && leader_singular && !follower_singular) chart = ProjectionChart::kFollower;
+  }
+  VectorX cur, alt;
+  const double move = resolve(sys, swapped, q, chart, ws, cur);
+  if (move <= kNegligibleCorrection || (swapped == nullptr && move <= max_shift)) {
+    apply(sys, chart, cur, q);
     return true;
   }
-  VectorX out_L(nL);
-  double move_L = std::numeric_limits<double>::infinity();
-  if (swapped->lift(seed_F, q_L, ws, out_L) == IkStatus::kSolved) move_L = (out_L - q_L).cwiseAbs().maxCoeff();
-  const bool use_F = move_F <= max_shift && !(move_L < 0.5 * move_F);
-  if (use_F) {
-    q.tail(nF) = out_F;
+  const ProjectionChart other = otherChart(chart);
+  const double move_other = swapped == nullptr ? std::numeric_limits<double>::infinity()
+                                               : resolve(sys, swapped, q, other, ws, alt);
+  const bool stay = move <= max_shift && !(move > kChartSwitchCorrection && move_other <= 0.1 * move);
+  if (stay) {
+    apply(sys, chart, cur, q);
     return true;
   }
-  if (!(move_L <= max_shift)) return false;
-  q.head(nL) = out_L;
+  if (!(move_other <= max_shift)) return false;
+  chart = other;
+  apply(sys, chart, alt, q);
   return true;
 }
 
@@ -68,6 +98,7 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
   Eigen::VectorXd q(n), prev_move = Eigen::VectorXd::Zero(n);
   const int last = static_cast<int>(params.size()) - 1;
   Eigen::Index column = 0;  // the waypoint of the current knot (duplicates were dropped by the spline)
+  ProjectionChart chart = ProjectionChart::kFollower;
   for (int i = 0; i <= last; ++i) {
     const double s = params[static_cast<std::size_t>(i)];
     if (at_knot[static_cast<std::size_t>(i)]) {
@@ -77,12 +108,13 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
       if ((waypoints.col(column) - q).cwiseAbs().maxCoeff() <= 1e-9) q = waypoints.col(column);
       points.col(i) = q;
       prev_move.setZero();
+      rep.charts.push_back(chart);
       ++rep.samples;
       continue;
     }
     planned.position(s, q);
     const Eigen::VectorXd before = q;
-    if (!projectOnManifold(sys, swapped, q, ws, max_shift)) {
+    if (!projectOnManifold(sys, swapped, q, ws, chart, max_shift, kExecutedSingularMargin)) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "the executed path cannot be put on the constraint at s = %.6g of %.6g rad", s,
                     planned.length());
@@ -98,7 +130,8 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
       return rep;
     }
     prev_move = move;
-    if ((q.tail(sys.followerDof()) - before.tail(sys.followerDof())).cwiseAbs().maxCoeff() == 0.0) ++rep.leader_resolved;
+    if (chart == ProjectionChart::kLeader) ++rep.leader_resolved;
+    rep.charts.push_back(chart);
     points.col(i) = q;
     ++rep.samples;
   }

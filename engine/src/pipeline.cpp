@@ -25,6 +25,9 @@ const char* to_string(PipelineStatus s) {
 
 namespace {
 using Clock = std::chrono::steady_clock;
+// Distance (m) beyond the acceptance's clearance that the fine states of a kept step must keep: what a body
+// point moves in half a 1 kHz sample at speed, with room for the spline's deviation from the states.
+constexpr double kRefineMotionAllowance = 0.0005;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 
@@ -206,12 +209,27 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
   if (subdivisions <= 1 || path.size() < 2) return true;
   const BimanualSystem& sys = *problem_.system;
   const InterpolationSettings fine = fineSettings();
-  const bool padded = r.route_padded;  // set only when route search ran on the padded world
+  // On the padded world when the ends allow it: a step between two states that keep the clearance can still
+  // pass closer to an obstacle's edge between them, and the acceptance needs that clearance along the motion.
+  const bool padded = r.route_padded;
   InterpolationCounters counters;
   for (std::size_t k = 1; k < path.size(); ++k) {
-    const EdgeOutcome e = interpolateDual(sys, dual(), path[k - 1], path[k], 1.0, fine, ws_, counters,
-                                          [](const VectorX&) {});
+    const CheckWorld check = checkWorld(padded);
+    const EdgeOutcome e = interpolateDual(*check.sys, check.swapped, path[k - 1], path[k], 1.0, fine, check.ws,
+                                          counters, [](const VectorX&) {});
     if (e.reached) continue;
+    // A step that only the padding blocks: kept when its fine states on the problem's own world keep the
+    // acceptance's clearance plus the allowance for the motion between samples (a repair would cost length).
+    if (padded) {
+      const double needed = settings_.acceptance.clearance + kRefineMotionAllowance;
+      double closest = std::numeric_limits<double>::infinity();
+      const bool reached = interpolateDual(sys, dual(), path[k - 1], path[k], 1.0, fine, ws_, counters, [&](const VectorX& q) {
+                             if (closest < needed) return;
+                             sys.toLeftRight(q, ws_.q_left, ws_.q_right);
+                             closest = std::min(closest, sys.world().minimumDistance(ws_.q_left, ws_.q_right, ws_.collision).distance);
+                           }).reached;
+      if (reached && closest >= needed) continue;
+    }
     ++r.blocked_steps;
     // Every replacement below is made at the fine step, so its own steps need no further check: the walk
     // continues after it.
@@ -298,8 +316,16 @@ void Pipeline::retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResu
                         r.max_velocity_ratio < kLargestTimingExcess && r.max_acceleration_ratio < kLargestTimingExcess;
        ++attempt) {
     const double margin = attempt == 0 ? 0.999 : attempt == 1 ? 0.99 : 0.95;
-    if (r.max_velocity_ratio > 1.0) settings_.toppra.velocity_scale *= margin / r.max_velocity_ratio;
-    if (r.max_acceleration_ratio > 1.0) settings_.toppra.acceleration_scale *= margin / r.max_acceleration_ratio;
+    // An acceleration excess can come from the path's curvature at full speed (q'' sdot^2), which only a lower
+    // speed reduces: the velocity limits are scaled by the square root of the acceleration factor too.
+    double velocity = 1.0;
+    if (r.max_velocity_ratio > 1.0) velocity = margin / r.max_velocity_ratio;
+    if (r.max_acceleration_ratio > 1.0) {
+      const double acceleration = margin / r.max_acceleration_ratio;
+      settings_.toppra.acceleration_scale *= acceleration;
+      velocity = std::min(velocity, std::sqrt(acceleration));
+    }
+    settings_.toppra.velocity_scale *= velocity;
     r.max_residual_position = r.max_residual_rotation = 0.0;
     r.max_velocity_ratio = r.max_acceleration_ratio = 0.0;
     retimeSpline(executed, r);
@@ -512,7 +538,12 @@ void Pipeline::retimeSpline(const PathSpline& spline, PipelineResult& r) {
   Trajectory traj;
   const bool moving = spline.valid() && spline.length() > 0.0;
   if (moving) {
-    const Toppra toppra(RetimingLimits{sys.velocityLimits(), sys.accelerationLimits()}, settings_.toppra);
+    ToppraSettings grid = settings_.toppra;
+    if (grid.num_gridpoints == 0)
+      grid.num_gridpoints = std::max(ToppraSettings::kAutoMinGridpoints,
+                                     settings_.gridpoints_per_knot * static_cast<int>(spline.knots().size() - 1) + 1);
+    const Toppra toppra(RetimingLimits{sys.velocityLimits(), sys.accelerationLimits()}, grid);
+    toppra_ws_.reserve(toppra.gridpointCount(spline));
     const ToppraResult res = toppra.retime(spline, toppra_ws_);
     if (res.status != ToppraStatus::kOk) {
       r.status = PipelineStatus::kRetimingFailed;
@@ -566,8 +597,18 @@ void Pipeline::retimeSpline(const PathSpline& spline, PipelineResult& r) {
   // Every sample is put exactly on the constraint by the same chart rule that built the executed path; the
   // spline runs through projected points at resample_step, so the correction is far below what the
   // finite-difference checks can see.
+  const double lambda = r.time_scale;
+  int segment = 0;
   for (int k = 0; k < out.size(); ++k) {
-    if (!projectOnManifold(sys, swapped_.get(), out.q.col(k), ws_)) {
+    // The chart the executed path used around this sample: the other one would amplify the spline's tiny
+    // deviation near its singular set.
+    ProjectionChart chart = ProjectionChart::kFollower;
+    if (moving && !r.executed.charts.empty()) {
+      const double tk = k + 1 == out.size() ? traj.duration() : lambda * out.time[static_cast<std::size_t>(k)];
+      segment = spline.findSegment(traj.s(tk), segment);
+      chart = r.executed.charts[std::min(static_cast<std::size_t>(segment), r.executed.charts.size() - 1)];
+    }
+    if (!projectOnManifold(sys, swapped_.get(), out.q.col(k), ws_, chart)) {
       r.status = PipelineStatus::kResidualViolated;
       r.message = "re-solve on the constraint failed at sample " + std::to_string(k) + " (t = " +
                   std::to_string(out.time[static_cast<std::size_t>(k)]) + " s)";

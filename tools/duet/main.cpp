@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   b_iiwa->add_option("--time-limit", iiwa.time_limit, "planning time limit [s]")->capture_default_str();
   b_iiwa->add_flag("--quick", iiwa.quick, "3 seeds per query");
   b_iiwa->add_option("--json", iiwa.json_file, "write the results as JSON");
-  b_iiwa->add_option("--clearance", iiwa.clearance, "m every motion keeps (default: the library's, 0.5 mm)")
+  b_iiwa->add_option("--clearance", iiwa.clearance, "m every configuration of the motion keeps (default 0: no contact, proven between samples)")
       ->check(CLI::Range(0.0, 0.05));
   b_iiwa->add_option("--trajectories", iiwa.trajectories_dir, "write the CSV of every verified run into this directory");
   b_iiwa->add_option("--min-success", iiwa.min_success, "exit 1 below this success rate (0..1)")->check(CLI::Range(0.0, 1.0));
@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
                    "route search in duet's pipeline (C-space cost; the naive baseline keeps the paper's pipeline)");
   b_plat->add_flag("--deterministic", plat.deterministic,
                    "no wall-clock budget for shortcutting: results independent of load and thread count");
-  b_plat->add_option("--clearance", plat.clearance, "m every motion keeps (default: the library's, 0.5 mm)")
+  b_plat->add_option("--clearance", plat.clearance, "m every configuration of the motion keeps (default 0: no contact, proven between samples)")
       ->check(CLI::Range(0.0, 0.05));
   b_plat->add_option("--trajectories", plat.trajectories_dir, "write the CSV of every verified duet run into this directory");
   b_plat->add_option("--ompl-log", plat.ompl_log_dir, "write OMPL benchmark logs, one per cell, into this directory");

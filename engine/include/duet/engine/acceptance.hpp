@@ -45,8 +45,10 @@ struct AcceptanceSettings {
   /// TOPP-RA's path acceleration is piecewise constant, so qd has kinks: the difference is O(dt a_max).
   double velocity_consistency = 1e-2;
   /// The second difference a_k (a weighted mean of the acceleration over [t_{k-1}, t_{k+1}]) lies within the
-  /// range of the exported qdd at k-1, k, k+1 widened by acceleration_consistency * a_max per joint.
-  double acceleration_consistency = 0.5;
+  /// range of the exported qdd at k-1, k, k+1 widened by acceleration_consistency * a_max per joint. TOPP-RA's
+  /// path acceleration switches between its bounds from one gridpoint to the next, several times within two
+  /// periods where the grid is dense, so qdd at three samples can miss the mean by up to the limit itself.
+  double acceleration_consistency = 1.0;
 };
 
 /// Which check a trajectory failed (kPassed when none).

@@ -11,6 +11,7 @@
 ///
 /// Thread-safety: stateless functions over const systems and the caller's workspace.
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -19,18 +20,36 @@
 
 namespace duet {
 
-/// Corrections up to this (rad, inf norm) are accepted from the first chart without trying the second: they are
-/// far below anything the finite-difference checks can see at 1 kHz.
+/// Corrections up to this (rad, inf norm) are accepted from the current chart without trying the other: they
+/// are far below anything the finite-difference checks can see at 1 kHz.
 inline constexpr double kNegligibleCorrection = 1e-9;
+/// The current chart is left only when its correction exceeds this (rad, inf norm) and the other chart's is at
+/// most a tenth of it: near an arm's singular set its re-solve amplifies the spline's deviation (or lands on the
+/// mirrored branch); elsewhere both corrections are tiny and switching would only add their difference as noise.
+inline constexpr double kChartSwitchCorrection = 1e-4;
 
-/// Puts q, a point near the manifold in `sys`'s ordering, exactly on it, in place: the follower re-solved from
-/// the leader (warm IK seeded by q's follower) or, with `swapped` given, the leader re-solved from the follower,
-/// whichever moves q less (the leader only when it moves q less than half as much: the follower's chart is
-/// preferred, so that a path off the singular sets keeps one chart). A re-solve that moves q by more than
-/// `max_shift` (rad, inf norm) is a branch change, not a correction, and is refused. False when both are refused
-/// (q unchanged). No allocation.
+/// Which arm a projection re-solves.
+enum class ProjectionChart {
+  kFollower,  ///< the leader's joints are kept, the follower re-solved (sys's own chart)
+  kLeader,    ///< the follower's joints are kept, the leader re-solved (the role-swapped chart)
+};
+
+/// Puts q, a point near the manifold in `sys`'s ordering, exactly on it, in place, by re-solving one arm with warm
+/// IK seeded by q's own values of it: the arm of `chart` (in/out), or the other one (with `swapped` given; chart is
+/// then updated) when the current chart's correction is above kChartSwitchCorrection and the other's at most a
+/// tenth of it, or the current chart fails. A re-solve that moves q by more than `max_shift` (rad, inf norm) is a
+/// branch change, not a correction, and is refused. With `singular_margin` > 0 the chart is also left where the
+/// arm it re-solves is within that margin of its singular set (smallest singular value of its Jacobian, as
+/// SystemSettings::singularity_margin) and the other arm is not: there the re-solve amplifies any deviation into
+/// a non-smooth motion. False when both are refused (q unchanged). No allocation.
 bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
-                       SystemWorkspace& ws, double max_shift = 0.02);
+                       SystemWorkspace& ws, ProjectionChart& chart, double max_shift = 0.02,
+                       double singular_margin = 0.0);
+
+/// The singular margin of the charts along the executed path (m/rad mixed, as SystemSettings): twice the
+/// planner's default state margin, so that no projected sample re-solves an arm closer than that to its
+/// singular set while the other arm is regular.
+inline constexpr double kExecutedSingularMargin = 0.01;
 
 /// Outcome of buildExecutedPath.
 struct ExecutedPathReport {
@@ -38,6 +57,9 @@ struct ExecutedPathReport {
   int samples = 0;              ///< projected points the spline runs through
   int leader_resolved = 0;      ///< of those, projected by re-solving the leader (the second chart)
   double max_correction = 0.0;  ///< rad, largest projection move from the planner-state spline
+  /// The chart of each knot of the executed spline (the planner's states take their predecessor's): samples of
+  /// the spline between knots k and k+1 are projected on charts[k], the chart their neighbours came from.
+  std::vector<ProjectionChart> charts;
   std::string message;          ///< why it failed
 };
 

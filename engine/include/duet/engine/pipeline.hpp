@@ -34,11 +34,13 @@ struct PipelineSettings {
   /// sampler only (ignored in Cartesian mode); its interpolation is the planner's.
   bool route_search = false;
   RouteSearchSettings route;  ///< its interpolation and cost are set from `planner` and `cost`
-  /// Clearance (m) that route search and tightening keep: they validate their states on a copy of the
-  /// collision world padded by this (Problem::route_system, or one the pipeline builds, ~12 ms), so that their
-  /// taut paths do not graze the obstacles where the retimed spline would then touch them. When the path's ends
-  /// are closer than this to something, they validate on the problem's own world. 0: always the problem's own.
-  double route_clearance = 0.002;
+  /// Clearance (m) that post-processing keeps (route search, tightening, shortcuts, the segment check and its
+  /// repairs): they validate on a copy of the collision world padded by this (Problem::route_system, or one the
+  /// pipeline builds, ~12 ms), so that their taut paths leave the acceptance its clearance plus the motion
+  /// between samples (at full speed a body point moves up to ~1 mm per 1 kHz sample on the iiwa). When the
+  /// path's ends are closer than this to something, they validate on the problem's own world. 0: always the
+  /// problem's own. Keep it above acceptance.clearance.
+  double route_clearance = 0.00125;
   /// The length that route search and shortcutting minimise (tightenPath always measures C-space). kArmAngle
   /// (iiwa followers only; others measure kCSpace) is Cohn et al.'s 8-D measure, the one IK-GCS optimises.
   PathCost cost = PathCost::kCSpace;
@@ -54,13 +56,17 @@ struct PipelineSettings {
   ToppraSettings toppra;
   /// The final acceptance (acceptance.hpp), run on the samples exactly as exported: residual, position limits,
   /// finite-difference velocity and acceleration, per-sample steps, derivative consistency, and collision at
-  /// every sample with the motion between samples covered. Its `clearance` (m) is the distance every
-  /// configuration of the executed motion keeps; the default, 0.5 mm, leaves the iiwa shelves' endpoints (2.8 mm
-  /// from the table) valid.
-  AcceptanceSettings acceptance = defaultAcceptance();
+  /// every sample with the motion between samples covered. Its `clearance` (m, default 0: no contact anywhere
+  /// along the executed motion, proven between the samples) is the distance every configuration of the motion
+  /// keeps; the iiwa shelves' endpoints are 2.8 mm from the table, so more than that cannot be asked there.
+  AcceptanceSettings acceptance;
   /// Resampling step (rad of path chord length) of the executed path (executed_path.hpp): the spline the retimer
   /// bounds runs through the projected motion at least this densely.
-  double resample_step = 0.01;
+  double resample_step = 0.02;
+  /// TOPP-RA gridpoints per knot of the executed path when toppra.num_gridpoints is 0 (automatic): TOPP-RA's
+  /// guard slows the whole trajectory by the worst excess between two gridpoints, so the grid must resolve the
+  /// executed path's curvature (at 8 the guard's slow-down stays within ~1 %).
+  int gridpoints_per_knot = 8;
   /// When the sampled trajectory collides or passes a position limit (the spline cuts a corner or
   /// overshoots), the path is re-interpolated with half the step and retimed, up to this many times.
   int densify_retries = 3;
@@ -77,11 +83,6 @@ struct PipelineSettings {
   double repair_time_limit = 1.0;
   int repair_iterations = 4000;
 
-  static AcceptanceSettings defaultAcceptance() {
-    AcceptanceSettings a;
-    a.clearance = 0.0005;
-    return a;
-  }
 };
 
 enum class PipelineStatus {
