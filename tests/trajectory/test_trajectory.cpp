@@ -277,3 +277,38 @@ TEST_CASE("sampling and re-assigning within capacity allocate nothing", "[trajec
   CHECK(rep.status == LimitCheckStatus::kOk);
   CHECK(again.status == ToppraStatus::kOk);
 }
+
+TEST_CASE("grid sampling puts every sample one period apart, ends at the end at rest, and is the same motion only "
+          "slower by a factor in (1 - 1/N, 1]", "[trajectory]") {
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    Case c;
+    makeCase(seed, ToppraSettings{}, c);
+    for (const double rate : {1000.0, 250.0, 37.0}) {
+      const int count = c.traj.sampleCount(rate);
+      const double lambda = c.traj.gridTimeScale(rate);
+      INFO("seed " << seed << " rate " << rate << " lambda " << lambda);
+      REQUIRE(lambda <= 1.0);
+      REQUIRE(lambda >= 1.0 - 1.0 / std::max(1, count - 1) - 1e-12);
+      Samples s;
+      s.t.resize(static_cast<std::size_t>(count));
+      s.q.resize(c.traj.dof(), count);
+      s.qd.resize(c.traj.dof(), count);
+      s.qdd.resize(c.traj.dof(), count);
+      REQUIRE(c.traj.sampleOnGrid(s.t, s.q, s.qd, s.qdd, rate) == TrajectoryStatus::kOk);
+      Eigen::VectorXd q(c.traj.dof()), qd(c.traj.dof()), qdd(c.traj.dof());
+      for (int k = 0; k < count; ++k) {
+        REQUIRE(s.t[static_cast<std::size_t>(k)] == static_cast<double>(k) / rate);
+        c.traj.sample(k + 1 == count ? c.traj.duration() : lambda * (static_cast<double>(k) / rate), q, qd, qdd);
+        REQUIRE(s.q.col(k) == q);
+        REQUIRE((s.qd.col(k) - lambda * qd).cwiseAbs().maxCoeff() <= 1e-15 * (1.0 + qd.cwiseAbs().maxCoeff()));
+        REQUIRE((s.qdd.col(k) - lambda * lambda * qdd).cwiseAbs().maxCoeff() <= 1e-14 * (1.0 + qdd.cwiseAbs().maxCoeff()));
+      }
+      // The last sample is the end of the path, at rest; every velocity and acceleration only shrinks.
+      c.path.position(c.path.length(), q);
+      REQUIRE(s.q.col(count - 1) == q);
+      REQUIRE(s.qd.col(count - 1).cwiseAbs().maxCoeff() <= 1e-9);
+      const auto lim = duet::checkSampledLimits(s.t, s.qd, s.qdd, c.limits);
+      REQUIRE(lim.status == LimitCheckStatus::kOk);
+    }
+  }
+}
