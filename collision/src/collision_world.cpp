@@ -610,6 +610,10 @@ bool CollisionWorld::isValid(const Eigen::Ref<const VectorX>& q_left, const Eige
 bool CollisionWorld::isClear(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
                              CollisionContext& ctx, double moving_distance, double scene_distance) const {
   updatePoses(q_left, q_right, ctx);
+  return isClearAt(ctx, moving_distance, scene_distance);
+}
+
+bool CollisionWorld::isClearAt(const CollisionContext& ctx, double moving_distance, double scene_distance) const {
   for (const CandidateBodyPair& bp : body_pairs_) {
     const double distance = bp.cls == PairClass::kScene ? scene_distance : moving_distance;
     const Eigen::Vector3d& ca = ctx.body_c_[bp.a];

@@ -47,7 +47,7 @@ bool validTolerance(double v) { return std::isfinite(v) && v >= 0.0; }
 }  // namespace
 
 TrajectoryVerifier::TrajectoryVerifier(const BimanualSystem& sys, const AcceptanceSettings& settings)
-    : sys_(sys), settings_(settings), ctx_{CollisionContext(sys.world()), CollisionContext(sys.world())} {
+    : sys_(sys), settings_(settings), ctx_{CollisionContext(sys.world()), CollisionContext(sys.world()), CollisionContext(sys.world())} {
   for (double v : {settings.residual_tolerance, settings.position_tolerance, settings.limit_tolerance, settings.clearance,
                    settings.velocity_consistency, settings.acceleration_consistency})
     if (!validTolerance(v))
@@ -94,7 +94,7 @@ AcceptanceReport TrajectoryVerifier::verify(const SampleView& s, SystemWorkspace
     return r;
   }
   checkJoints(s, r);
-  if (r.failed == AcceptanceCheck::kPassed || r.failed > AcceptanceCheck::kCollision) checkCollisions(s, r, ws);
+  if (r.passed()) checkCollisions(s, r, ws);
   if (r.failed == AcceptanceCheck::kPassed) return r;
   const std::string where = " at sample " + std::to_string(r.sample) + " (t = " + num(r.time) + " s)";
   const std::string joint = r.joint >= 0 ? " of " + sys_.jointName(r.joint) : "";
@@ -201,9 +201,9 @@ void TrajectoryVerifier::checkJoints(const SampleView& s, AcceptanceReport& r) c
   }
 }
 
-double TrajectoryVerifier::stepMotion(const CollisionContext& a, const CollisionContext& b, const VectorX& qa_left,
-                                      const VectorX& qa_right, const VectorX& qb_left, const VectorX& qb_right,
-                                      double dt) const {
+double TrajectoryVerifier::stepMotion(const CollisionContext& a, const CollisionContext& b,
+                                      const Eigen::Ref<const Eigen::VectorXd>& qa,
+                                      const Eigen::Ref<const Eigen::VectorXd>& qb, double dt) const {
   const CollisionWorld& world = sys_.world();
   const auto& shapes = world.shapes();
   double chord = 0.0;
@@ -216,48 +216,58 @@ double TrajectoryVerifier::stepMotion(const CollisionContext& a, const Collision
   }
   // Deviation of any body point from its chord along the step: |p''| <= 2 R (sum |dq|)^2 on the joint-space
   // line, at most a quarter of that from the chord; plus a spline's distance from that line.
-  double deviation = 0.0;
-  const double dq[2] = {(qb_left - qa_left).cwiseAbs().sum(), (qb_right - qa_right).cwiseAbs().sum()};
-  for (int arm = 0; arm < 2; ++arm)
-    deviation = std::max(deviation, reach_[arm] * (0.25 * dq[arm] * dq[arm] + spline_slack_[arm] * dt * dt));
+  const int nL = sys_.leaderDof(), nF = sys_.followerDof();
+  const double dq_leader = (qb.head(nL) - qa.head(nL)).cwiseAbs().sum();
+  const double dq_follower = (qb.tail(nF) - qa.tail(nF)).cwiseAbs().sum();
+  const int leader = index(sys_.leader()), follower = index(sys_.follower());
+  const double deviation =
+      std::max(reach_[leader] * (0.25 * dq_leader * dq_leader + spline_slack_[leader] * dt * dt),
+               reach_[follower] * (0.25 * dq_follower * dq_follower + spline_slack_[follower] * dt * dt));
   return chord + deviation;
 }
 
 void TrajectoryVerifier::checkCollisions(const SampleView& s, AcceptanceReport& r, SystemWorkspace& ws) {
   const CollisionWorld& world = sys_.world();
   const int N = static_cast<int>(s.time.size());
-  motion_.assign(static_cast<std::size_t>(std::max(0, N - 1)), 0.0);
-  VectorX prev_left, prev_right;
-  for (int k = 0; k < N; ++k) {
+  auto ctx = [&](int k) -> CollisionContext& { return ctx_[k % 3]; };
+  auto poses = [&](int k) {
     sys_.toLeftRight(s.q.col(k), ws.q_left, ws.q_right);
-    world.updatePoses(ws.q_left, ws.q_right, ctx_[k & 1]);
-    if (k > 0) {
-      const double dt = s.time[static_cast<std::size_t>(k)] - s.time[static_cast<std::size_t>(k - 1)];
-      const double m = stepMotion(ctx_[(k - 1) & 1], ctx_[k & 1], prev_left, prev_right, ws.q_left, ws.q_right, dt);
-      motion_[static_cast<std::size_t>(k - 1)] = m;
-      r.max_sample_motion = std::max(r.max_sample_motion, m);
-    }
-    prev_left = ws.q_left;
-    prev_right = ws.q_right;
-  }
+    world.updatePoses(ws.q_left, ws.q_right, ctx(k));
+  };
+  auto motion = [&](int k) {  // from sample k to k + 1, both posed
+    const double dt = s.time[static_cast<std::size_t>(k + 1)] - s.time[static_cast<std::size_t>(k)];
+    const double m = stepMotion(ctx(k), ctx(k + 1), s.q.col(k), s.q.col(k + 1), dt);
+    r.max_sample_motion = std::max(r.max_sample_motion, m);
+    return m;
+  };
   const double c = settings_.clearance;
+  poses(0);
+  double before = 0.0, after = 0.0;
+  if (N > 1) {
+    poses(1);
+    after = motion(0);
+  }
   for (int k = 0; k < N; ++k) {
-    const double before = k > 0 ? motion_[static_cast<std::size_t>(k - 1)] : 0.0;
-    const double after = k + 1 < N ? motion_[static_cast<std::size_t>(k)] : 0.0;
-    const double motion = std::max(before, after);
-    sys_.toLeftRight(s.q.col(k), ws.q_left, ws.q_right);
+    const double m = std::max(before, after);
     ++r.collision_checks;
     // Two moving bodies may approach by 2 m over a step, a body and an obstacle by m.
-    if (world.isClear(ws.q_left, ws.q_right, ws.collision, c + motion, c + 0.5 * motion)) continue;
-    // Name what is wrong: contact, too little clearance, or too little to cover the motion.
-    const DistanceReport d = world.minimumDistance(ws.q_left, ws.q_right, ws.collision);
-    const std::string pair = d.valid ? d.pair.first + " vs " + d.pair.second : "";
-    const double tk = s.time[static_cast<std::size_t>(k)];
-    if (d.distance <= 0.0) fail(r, AcceptanceCheck::kCollision, k, -1, tk, 0.0, 0.0);
-    else if (d.distance <= c) fail(r, AcceptanceCheck::kClearance, k, -1, tk, d.distance, c);
-    else fail(r, AcceptanceCheck::kBetweenSamples, k, -1, tk, d.distance, motion);
-    r.pair = pair;
-    return;
+    if (!world.isClearAt(ctx(k), c + m, c + 0.5 * m)) {
+      // Name what is wrong: contact, too little clearance, or too little to cover the motion.
+      sys_.toLeftRight(s.q.col(k), ws.q_left, ws.q_right);
+      const DistanceReport d = world.minimumDistance(ws.q_left, ws.q_right, ws.collision);
+      const double tk = s.time[static_cast<std::size_t>(k)];
+      if (d.distance <= 0.0) fail(r, AcceptanceCheck::kCollision, k, -1, tk, 0.0, 0.0);
+      else if (d.distance <= c) fail(r, AcceptanceCheck::kClearance, k, -1, tk, d.distance, c);
+      else fail(r, AcceptanceCheck::kBetweenSamples, k, -1, tk, d.distance, m);
+      r.pair = d.valid ? d.pair.first + " vs " + d.pair.second : "";
+      return;
+    }
+    before = after;
+    after = 0.0;
+    if (k + 2 < N) {
+      poses(k + 2);
+      after = motion(k + 1);
+    }
   }
 }
 

@@ -45,7 +45,8 @@ bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped,
   }
   VectorX cur, alt;
   const double move = resolve(sys, swapped, q, chart, ws, cur);
-  if (move <= kNegligibleCorrection || (swapped == nullptr && move <= max_shift)) {
+  // Up to kChartSwitchCorrection the current chart stays whatever the other one would do: no second solve.
+  if (move <= kChartSwitchCorrection || (swapped == nullptr && move <= max_shift)) {
     apply(sys, chart, cur, q);
     return true;
   }

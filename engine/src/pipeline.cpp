@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <cstdio>
+#include <cstdlib>
 
 #include "duet/engine/path_tightening.hpp"
 
@@ -213,6 +215,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
   // pass closer to an obstacle's edge between them, and the acceptance needs that clearance along the motion.
   const bool padded = r.route_padded;
   InterpolationCounters counters;
+  bool replanned = false;
   for (std::size_t k = 1; k < path.size(); ++k) {
     const CheckWorld check = checkWorld(padded);
     const EdgeOutcome e = interpolateDual(*check.sys, check.swapped, path[k - 1], path[k], 1.0, fine, check.ws,
@@ -220,88 +223,104 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
     if (e.reached) continue;
     // A step that only the padding blocks: kept when its fine states on the problem's own world keep the
     // acceptance's clearance plus the allowance for the motion between samples (a repair would cost length).
-    if (padded) {
-      const double needed = settings_.acceptance.clearance + kRefineMotionAllowance;
-      double closest = std::numeric_limits<double>::infinity();
-      const bool reached = interpolateDual(sys, dual(), path[k - 1], path[k], 1.0, fine, ws_, counters, [&](const VectorX& q) {
-                             if (closest < needed) return;
-                             sys.toLeftRight(q, ws_.q_left, ws_.q_right);
-                             closest = std::min(closest, sys.world().minimumDistance(ws_.q_left, ws_.q_right, ws_.collision).distance);
-                           }).reached;
-      if (reached && closest >= needed) continue;
-    }
+    if (padded && fineWalk(path[k - 1], path[k], false, settings_.acceptance.clearance + kRefineMotionAllowance, nullptr))
+      continue;
     ++r.blocked_steps;
     // Every replacement below is made at the fine step, so its own steps need no further check: the walk
     // continues after it.
-    bool repaired = false;
-    std::string last_failure;
     // First bridge the step: a fine walk from a state before it to a state after it (nearest pairs first);
-    // else plan locally between states on either side of it, widening the window when that fails. After route
-    // search on the padded world, both are tried there first: a repair on the problem's own world is taut
-    // against the obstacle that blocked the step (a bridge 0.2 mm from a shelf, and the 1 kHz samples then
-    // touched it).
-    std::vector<VectorX> bridge;
-    for (int world = padded ? 0 : 1; world < 2 && !repaired; ++world) {
-      const CheckWorld cw = checkWorld(world == 0);
-      for (std::size_t span = 1; span <= 6 && !repaired; ++span) {
-        for (std::size_t back = 0; back <= span && !repaired; ++back) {
-          const std::size_t ahead = span - back;
-          if (k - 1 < back || k + ahead >= path.size()) continue;
-          const std::size_t a = k - 1 - back, b = k + ahead;
-          bridge.clear();
-          if (!interpolateDual(*cw.sys, cw.swapped, path[a], path[b], 1.0, fine, cw.ws, counters,
-                               [&](const VectorX& q) { bridge.push_back(q); })
-                   .reached)
-            continue;
-          bridge.back() = path[b];
-          k = splice(path, a, b, bridge);
-          repaired = true;
-        }
-      }
-      for (const std::size_t w : {std::size_t{4}, std::size_t{16}, std::size_t{64}}) {
-        if (repaired) break;
-        const std::size_t a = k - 1 >= w ? k - 1 - w : 0;
-        const std::size_t b = std::min(path.size() - 1, k + w);
-        if (world == 0 && !(cw.sys->check(path[a], cw.ws) == StateStatus::kValid &&
-                            cw.sys->check(path[b], cw.ws) == StateStatus::kValid))
-          continue;
-        PlannerSettings ps = settings_.planner;
-        ps.interpolation = fine;
-        ps.seed = settings_.planner.seed ^ (0xa24baed4963ee407ULL * (k + 1)) ^ w;
-        ps.time_limit = settings_.repair_time_limit;
-        ps.max_iterations = static_cast<std::uint64_t>(std::max(1, settings_.repair_iterations));
-        ps.reserve_nodes = 2000;
-        ps.range = std::min(ps.range, 0.3);  // stay near the blocked step
-        RrtConnectPlanner local_planner(cw.sys, ps);
-        PlanResult lp = local_planner.plan(std::vector<VectorX>{path[a]}, std::vector<VectorX>{path[b]});
-        if (lp.status == PlanStatus::kTimeout) noteCap("repair planning");
-        if (lp.status != PlanStatus::kSolved || lp.path.size() < 2) {
-          last_failure = std::string(to_string(lp.status)) + (lp.message.empty() ? "" : " (" + lp.message + ")");
-          continue;
-        }
-        lp.path.front() = path[a];
-        lp.path.back() = path[b];
-        // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
-        (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit, world == 0);
-        lp.path.erase(lp.path.begin());  // path[a] itself stays
-        k = splice(path, a, b, lp.path);
-        repaired = true;
-      }
-      if (repaired && world == 0) ++r.repairs_padded;
-    }
-    if (repaired) {
-      ++r.repairs;
-      continue;
-    }
+    // else plan locally between states on either side of it, widening the window when that fails. On the padded
+    // world first: a repair on the problem's own world is taut against the obstacle that blocked the step. A
+    // bridge on the problem's own world that keeps the acceptance's clearance plus the motion allowance comes
+    // before a local plan, whose detours cost length.
+    std::string last_failure;
+    const double allowance = settings_.acceptance.clearance + kRefineMotionAllowance;
+    bool repaired = false, planned = false, on_padded = false;
+    if (padded && bridgeStep(path, k, true, 0.0)) repaired = on_padded = true;
+    if (!repaired && bridgeStep(path, k, false, padded ? allowance : 0.0)) repaired = true;
+    if (!repaired && padded && planAroundStep(path, k, true, last_failure)) repaired = planned = on_padded = true;
+    if (!repaired && planAroundStep(path, k, false, last_failure)) repaired = planned = true;
+    if (on_padded) ++r.repairs_padded;
     if (!repaired) {
       r.message = "path step " + std::to_string(k - 1) + " -> " + std::to_string(k) +
                   " is blocked between its states (" + to_string(e.stop) + " at the fine segment check) and local " +
                   "replanning did not find a way around (last attempt: " + last_failure + ")";
       return false;
     }
+    ++r.repairs;
+    replanned = replanned || planned;
   }
+  // A local plan wanders even after its own shortcuts: shorten the whole path again around it (fine-checked).
+  if (replanned) r.shortcuts += shortcut(path, fineSettings(), &fine, settings_.shortcut_attempts,
+                                         settings_.shortcut_time_limit, padded);
   unwrapPath(sys, path);
   return true;
+}
+
+bool Pipeline::fineWalk(const VectorX& a, const VectorX& b, bool padded, double min_distance,
+                        std::vector<VectorX>* states) {
+  const CheckWorld cw = checkWorld(padded);
+  InterpolationCounters counters;
+  double closest = std::numeric_limits<double>::infinity();
+  const bool reached = interpolateDual(*cw.sys, cw.swapped, a, b, 1.0, fineSettings(), cw.ws, counters, [&](const VectorX& q) {
+                         if (states != nullptr) states->push_back(q);
+                         if (min_distance <= 0.0 || closest < min_distance) return;
+                         cw.sys->toLeftRight(q, cw.ws.q_left, cw.ws.q_right);
+                         closest = std::min(closest, cw.sys->world().minimumDistance(cw.ws.q_left, cw.ws.q_right,
+                                                                                     cw.ws.collision).distance);
+                       }).reached;
+  return reached && !(min_distance > 0.0 && closest < min_distance);
+}
+
+bool Pipeline::bridgeStep(std::vector<VectorX>& path, std::size_t& k, bool padded, double min_distance) {
+  std::vector<VectorX> bridge;
+  for (std::size_t span = 1; span <= 6; ++span) {
+    for (std::size_t back = 0; back <= span; ++back) {
+      const std::size_t ahead = span - back;
+      if (k - 1 < back || k + ahead >= path.size()) continue;
+      const std::size_t a = k - 1 - back, b = k + ahead;
+      bridge.clear();
+      if (!fineWalk(path[a], path[b], padded, min_distance, &bridge)) continue;
+      bridge.back() = path[b];
+      k = splice(path, a, b, bridge);
+      return true;
+    }
+  }
+  return false;
+}
+
+bool Pipeline::planAroundStep(std::vector<VectorX>& path, std::size_t& k, bool padded, std::string& last_failure) {
+  const CheckWorld cw = checkWorld(padded);
+  const InterpolationSettings fine = fineSettings();
+  for (const std::size_t w : {std::size_t{4}, std::size_t{16}, std::size_t{64}}) {
+    const std::size_t a = k - 1 >= w ? k - 1 - w : 0;
+    const std::size_t b = std::min(path.size() - 1, k + w);
+    if (padded && !(cw.sys->check(path[a], cw.ws) == StateStatus::kValid &&
+                    cw.sys->check(path[b], cw.ws) == StateStatus::kValid))
+      continue;
+    PlannerSettings ps = settings_.planner;
+    ps.interpolation = fine;
+    ps.seed = settings_.planner.seed ^ (0xa24baed4963ee407ULL * (k + 1)) ^ w;
+    ps.time_limit = settings_.repair_time_limit;
+    ps.max_iterations = static_cast<std::uint64_t>(std::max(1, settings_.repair_iterations));
+    ps.reserve_nodes = 2000;
+    ps.range = std::min(ps.range, 0.3);  // stay near the blocked step
+    RrtConnectPlanner local_planner(cw.sys, ps);
+    PlanResult lp = local_planner.plan(std::vector<VectorX>{path[a]}, std::vector<VectorX>{path[b]});
+    if (lp.status == PlanStatus::kTimeout) noteCap("repair planning");
+    if (lp.status != PlanStatus::kSolved || lp.path.size() < 2) {
+      last_failure = std::string(to_string(lp.status)) + (lp.message.empty() ? "" : " (" + lp.message + ")");
+      continue;
+    }
+    lp.path.front() = path[a];
+    lp.path.back() = path[b];
+    // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
+    (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit, padded);
+    lp.path.erase(lp.path.begin());  // path[a] itself stays
+    k = splice(path, a, b, lp.path);
+    return true;
+  }
+  return false;
 }
 
 void Pipeline::retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResult& r) {
@@ -316,6 +335,7 @@ void Pipeline::retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResu
                         r.max_velocity_ratio < kLargestTimingExcess && r.max_acceleration_ratio < kLargestTimingExcess;
        ++attempt) {
     const double margin = attempt == 0 ? 0.999 : attempt == 1 ? 0.99 : 0.95;
+    if (std::getenv("DUET_DEBUG_SLOW")) fprintf(stderr, "slowdown %d: v %.6f a %.6f: %s\n", attempt, r.max_velocity_ratio, r.max_acceleration_ratio, r.message.c_str());
     // An acceleration excess can come from the path's curvature at full speed (q'' sdot^2), which only a lower
     // speed reduces: the velocity limits are scaled by the square root of the acceleration factor too.
     double velocity = 1.0;
@@ -401,7 +421,8 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
   const auto t0 = Clock::now();
   int accepted = 0;
   std::vector<VectorX> segment;
-  for (int attempt = 0; attempt < attempts; ++attempt) {
+  int idle = 0;  // attempts since the last accepted shortcut
+  for (int attempt = 0; attempt < attempts && idle < settings_.shortcut_patience; ++attempt, ++idle) {
     if (path.size() < 3) break;
     if (since(t0) >= time_limit) {
       noteCap("shortcuts");
@@ -424,6 +445,7 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
     if (fine != nullptr && !stepsFree(path[i], segment, *fine, padded)) continue;
     (void)splice(path, i, j, segment);
     ++accepted;
+    idle = -1;
   }
   unwrapPath(sys, path);
   return accepted;

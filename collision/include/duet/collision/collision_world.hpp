@@ -176,6 +176,8 @@ class CollisionWorld {
   /// pairs in their stored order. No heap allocation.
   [[nodiscard]] bool isClear(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
                              CollisionContext& ctx, double moving_distance, double scene_distance) const;
+  /// isClear on the poses already in ctx (from updatePoses or any query). No heap allocation.
+  [[nodiscard]] bool isClearAt(const CollisionContext& ctx, double moving_distance, double scene_distance) const;
   /// Same test, naming the colliding body pairs in `report` (the first found, or all). Allocates (names).
   void check(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right, CollisionContext& ctx,
              CollisionReport& report, ReportMode mode = ReportMode::kFirst) const;

@@ -115,16 +115,16 @@ class TrajectoryVerifier {
  private:
   void checkJoints(const SampleView& s, AcceptanceReport& r) const;
   void checkCollisions(const SampleView& s, AcceptanceReport& r, SystemWorkspace& ws);
-  double stepMotion(const CollisionContext& a, const CollisionContext& b, const VectorX& qa_left,
-                    const VectorX& qa_right, const VectorX& qb_left, const VectorX& qb_right, double dt) const;
+  // The bound on a body point's motion between two samples (full states qa, qb; their poses in a and b).
+  double stepMotion(const CollisionContext& a, const CollisionContext& b, const Eigen::Ref<const Eigen::VectorXd>& qa,
+                    const Eigen::Ref<const Eigen::VectorXd>& qb, double dt) const;
 
   const BimanualSystem& sys_;
   AcceptanceSettings settings_;
   double reach_[2] = {0.0, 0.0};
   double spline_slack_[2] = {0.0, 0.0};  // sum_j a_j / 8 per arm (rad/s^2), times dt^2 for a step
   std::vector<int> moving_;              // shapes that move with an arm
-  CollisionContext ctx_[2];
-  std::vector<double> motion_;           // bound per sample step
+  CollisionContext ctx_[3];  // poses of samples k-1, k, k+1 (rotating)
 };
 
 }  // namespace duet

@@ -20,12 +20,10 @@
 
 namespace duet {
 
-/// Corrections up to this (rad, inf norm) are accepted from the current chart without trying the other: they
-/// are far below anything the finite-difference checks can see at 1 kHz.
-inline constexpr double kNegligibleCorrection = 1e-9;
 /// The current chart is left only when its correction exceeds this (rad, inf norm) and the other chart's is at
 /// most a tenth of it: near an arm's singular set its re-solve amplifies the spline's deviation (or lands on the
 /// mirrored branch); elsewhere both corrections are tiny and switching would only add their difference as noise.
+/// Below it the other chart is not tried.
 inline constexpr double kChartSwitchCorrection = 1e-4;
 
 /// Which arm a projection re-solves.

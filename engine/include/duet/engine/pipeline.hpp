@@ -40,11 +40,14 @@ struct PipelineSettings {
   /// between samples (at full speed a body point moves up to ~1 mm per 1 kHz sample on the iiwa). When the
   /// path's ends are closer than this to something, they validate on the problem's own world. 0: always the
   /// problem's own. Keep it above acceptance.clearance.
-  double route_clearance = 0.00125;
+  double route_clearance = 0.002;
   /// The length that route search and shortcutting minimise (tightenPath always measures C-space). kArmAngle
   /// (iiwa followers only; others measure kCSpace) is Cohn et al.'s 8-D measure, the one IK-GCS optimises.
   PathCost cost = PathCost::kCSpace;
   int shortcut_attempts = 150;       ///< random shortcut attempts
+  /// Shortcutting stops after this many attempts in a row found nothing shorter (the path is taut: the rest of
+  /// the attempts would cost time for nothing); a work budget, so results do not depend on the machine.
+  int shortcut_patience = 40;
   /// s, wall-time cap of shortcutting (and of tightening). The attempts are the budget: the cap only stops a
   /// run on a machine far slower than expected, and a run that hits it says so (PipelineResult::capped).
   double shortcut_time_limit = 2.0;
@@ -53,7 +56,10 @@ struct PipelineSettings {
   /// a longer one (e.g. from absurdly small velocity limits) is refused with kRetimingFailed before any
   /// sample storage is allocated.
   int max_samples = 600000;
-  ToppraSettings toppra;
+  /// The retimer. Its limits are scaled by 0.99: TOPP-RA meets them at its gridpoints, and the finite differences
+  /// of the exported positions (the executed path resampled every 2 cm of chord) then stay below 1 without a
+  /// second retiming in most runs: a slowdown retimes, samples and verifies again, ~40 % of t_pipe.
+  ToppraSettings toppra{.velocity_scale = 0.99, .acceleration_scale = 0.99};
   /// The final acceptance (acceptance.hpp), run on the samples exactly as exported: residual, position limits,
   /// finite-difference velocity and acceleration, per-sample steps, derivative consistency, and collision at
   /// every sample with the motion between samples covered. Its `clearance` (m, default 0: no contact anywhere
@@ -193,6 +199,14 @@ class Pipeline {
   int shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
                int attempts, double time_limit, bool padded);
   void retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResult& r);
+  // Repairs of a blocked step k-1 -> k (k moves to the last state of the replacement): a fine walk between
+  // states on either side, on the padded world or on the problem's own one keeping min_distance (m, 0: none)
+  // at its states; or a local RRT-Connect plan between states 4, 16 or 64 steps away.
+  bool bridgeStep(std::vector<VectorX>& path, std::size_t& k, bool padded, double min_distance);
+  // The fine walk a -> b on the padded or the problem's own world, reaching b with every state at least
+  // min_distance (m, 0: no test) from everything; its states are appended to `states` when given.
+  bool fineWalk(const VectorX& a, const VectorX& b, bool padded, double min_distance, std::vector<VectorX>* states);
+  bool planAroundStep(std::vector<VectorX>& path, std::size_t& k, bool padded, std::string& last_failure);
   // Retimes the executed-path spline, samples it on the control grid, projects every sample and runs the
   // acceptance into r.
   void retimeSpline(const PathSpline& executed, PipelineResult& r);
