@@ -1,14 +1,10 @@
-// A minimal controller-side use of an installed duet: load a shipped setup, build the bimanual system and
-// check the constraint residual of a state built by the follower chart.
+// A minimal controller-side use of an installed duet: load a shipped setup from the package's robots
+// directory (duet_ROBOTS_DIR, compiled in by CMakeLists.txt), build the bimanual system and check its size.
 #include <duet/engine/problem.hpp>
 #include <iostream>
 
-int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::cerr << "usage: consumer <robots dir>\n";
-    return 2;
-  }
-  const std::string robots = argv[1];
+int main() {
+  const std::string robots = CONSUMER_ROBOTS_DIR;
   duet::ProblemSpec spec;
   spec.setup_file = robots + "/setups/dual_ur5.json";
   spec.scene_file = robots + "/scenes/ur5_none.json";
@@ -19,6 +15,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   const duet::BimanualSystem& sys = *problem.value().system;
-  std::cout << "duet consumer: " << sys.dof() << " joints, leader " << duet::to_string(sys.leader()) << "\n";
+  std::cout << "duet consumer: robots " << robots << ", " << sys.dof() << " joints, leader "
+            << duet::to_string(sys.leader()) << "\n";
   return sys.dof() == 12 ? 0 : 1;
 }
