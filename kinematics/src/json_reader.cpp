@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "duet/kinematics/lie.hpp"
+#include "duet/kinematics/names.hpp"
 
 namespace duet {
 
@@ -165,7 +166,8 @@ Eigen::Isometry3d JsonReader::pose(const nlohmann::json& obj, const std::string&
   const std::string field = join(path, key);
   if (!p.is_object()) fail(field, dumpShort(p), "expected an object {\"xyz\": [3], \"rpy\": [3]}");
   for (auto it = p.begin(); it != p.end(); ++it)
-    if (it.key() != "xyz" && it.key() != "rpy") fail(join(field, it.key()), dumpShort(it.value()), "unknown pose field (expected xyz, rpy)");
+    if (it.key() != "xyz" && it.key() != "rpy")
+      fail(join(field, it.key()), dumpShort(it.value()), "unknown pose field (expected xyz, rpy)" + didYouMean(it.key(), {"xyz", "rpy"}));
   return inlinePose(p, field);
 }
 

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "duet/kinematics/json_reader.hpp"
+#include "duet/kinematics/names.hpp"
 
 namespace duet {
 
@@ -68,7 +69,8 @@ Expected<BimanualSetup> loadBimanualSetup(const std::string& path) {
     if (j.contains("description")) s.description = r.string(j, "description", "");
     const auto& arms = r.require(j, "arms", "");
     for (auto it = arms.begin(); it != arms.end(); ++it)
-      if (it.key() != "left" && it.key() != "right") r.fail("arms." + it.key(), "", "unknown arm (expected left and right)");
+      if (it.key() != "left" && it.key() != "right")
+        r.fail("arms." + it.key(), "", "unknown arm (expected left and right)" + didYouMean(it.key(), {"left", "right"}));
     s.arms[index(Arm::kLeft)] = readArm(r, arms, "left");
     s.arms[index(Arm::kRight)] = readArm(r, arms, "right");
     const std::string leader = j.contains("default_leader") ? r.string(j, "default_leader", "") : "left";

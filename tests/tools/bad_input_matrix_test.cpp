@@ -865,3 +865,76 @@ TEST_CASE("a NaN explicit relative transform is a load error and a NaN accelerat
     CHECK_THROWS_AS(m.setAccelerationLimits(a), std::invalid_argument);
   }
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// The command line and the other subcommands
+// ---------------------------------------------------------------------------------------------------------------
+
+TEST_CASE("duet plan suggests the nearest known name for a mistyped query, pose, orientation or setup field",
+          "[tools][bad_input]") {
+  struct Case {
+    const char* pointer;
+    json value;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {"/scnee", "x", {"scnee: unknown field (expected setup, scene,", "did you mean 'scene'?"}},
+      {"/options/time_limt", 3, {"options.time_limt: unknown option (expected seed, time_limit,", "did you mean 'time_limit'?"}},
+      {"/options/control_rat", 500, {"options.control_rat", "did you mean 'control_rate'?"}},
+      {"/goal", {{"pose", {{"xzy", {0.5, 0.1, 0.4}}}}}, {"goal.pose.xzy: unknown pose field (expected xyz, rpy)", "did you mean 'xyz'?"}},
+      {"/start/lfet", {0, 0, 0, 0, 0, 0}, {"start.lfet: unknown endpoint field (expected left, right or pose)", "did you mean 'left'?"}},
+      {"/orientation", {{"rpy", {3.14159, 0, 0}}, {"free_yw", true}},
+       {"orientation.free_yw: unknown orientation field (expected rpy or free_yaw)", "did you mean 'free_yaw'?"}},
+      {"/constraint", {{"xyz", {0, 0.4, 0}}, {"rp", {0, 0, 0}}}, {"constraint.rp: unknown constraint field", "did you mean 'rpy'?"}},
+      // Nothing near: the known names but no guess.
+      {"/frobnicate", 1, {"frobnicate: unknown field (expected setup, scene, constraint, start, goal, orientation, options or "
+                          "description)"}},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    json q = ur5Query();
+    q[json::json_pointer(c.pointer)] = c.value;
+    if (std::string(c.pointer) == "/orientation") q["options"]["sampler"] = "cartesian";
+    const std::string file = writeJson("typo_" + std::to_string(k++) + ".json", q);
+    INFO(c.pointer << " = " << c.value.dump());
+    std::vector<std::string> needles = c.needles;
+    needles.push_back(file);
+    const CliRun r = plan(file);
+    expectBadInput(r, needles);
+    if (std::string(c.pointer) == "/frobnicate") CHECK_THAT(r.err, !Catch::Contains("did you mean"));
+  }
+  // A setup with a mistyped arm.
+  json setup = ur5Setup();
+  setup["arms"]["rigth"] = setup["arms"]["right"];
+  const std::string file = queryWithSetup("typo_arm", setup);
+  expectBadInput(plan(file), {"typo_arm_setup.json", "arms.rigth: unknown arm (expected left and right)", "did you mean 'right'?"});
+}
+
+TEST_CASE("duet names the subcommands and the nearest one for a mistyped or missing subcommand", "[tools][bad_input]") {
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {{"plna", "q.json"}, {"'plna' is not a subcommand of duet (its subcommands are plan, demo, bench and gen-queries)",
+                            "did you mean 'plan'?"}},
+      {{"bench", "platfroms", "--quick"},
+       {"'platfroms' is not a subcommand of duet bench (its subcommands are iiwa-shelves and platforms)",
+        "did you mean 'platforms'?"}},
+      {{"gen-querys"}, {"did you mean 'gen-queries'?"}},
+      {{"xyzzy"}, {"'xyzzy' is not a subcommand of duet"}},
+      {{}, {"duet needs a subcommand: plan, demo, bench or gen-queries"}},
+      {{"bench"}, {"duet bench needs a subcommand: iiwa-shelves or platforms"}},
+  };
+  for (const Case& c : cases) {
+    const CliRun r = runDuet(c.args);
+    INFO("args: " << (c.args.empty() ? std::string() : c.args[0]) << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    for (const auto& n : c.needles) CHECK_THAT(r.err, Catch::Contains(n));
+    if (c.args.size() == 1 && c.args[0] == "xyzzy") CHECK_THAT(r.err, !Catch::Contains("did you mean"));
+  }
+  // A correct subcommand still parses (its own missing argument is CLI11's error).
+  const CliRun help = runDuet({"bench", "--help"});
+  CHECK(help.code == 0);
+  CHECK_THAT(help.out, Catch::Contains("platforms"));
+}

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "duet/kinematics/names.hpp"
 #include "query.hpp"
 
 #ifndef DUET_VIEWER_TEMPLATE
@@ -22,6 +23,34 @@ std::string viewerTemplate() {
 std::string robotsDir() {
   if (const char* env = std::getenv("DUET_ROBOTS_DIR"); env && *env) return env;
   return DUET_ROBOTS_DIR;
+}
+
+/// The subcommand words of the command line checked level by level before CLI11 parses it (CLI11 alone says
+/// "A subcommand is required" or "arguments were not expected" for a typo). Returns "" or the error: the word,
+/// the subcommands of its level and the nearest of them.
+std::string checkSubcommands(CLI::App& app, int argc, char** argv) {
+  CLI::App* level = &app;
+  std::string path = "duet";
+  for (int i = 1;; ++i) {
+    const std::vector<CLI::App*> subs = level->get_subcommands([](CLI::App*) { return true; });
+    if (subs.empty()) return "";
+    std::vector<std::string> names;
+    for (const CLI::App* sub : subs) names.push_back(sub->get_name());
+    if (i >= argc) {
+      if (level->get_require_subcommand_min() == 0) return "";
+      return path + " needs a subcommand: " + duet::joinNames(names) + " (" + path + " --help)";
+    }
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') return "";  // options (--help, ...): CLI11's
+    CLI::App* next = nullptr;
+    for (CLI::App* sub : subs)
+      if (sub->check_name(word)) next = sub;
+    if (!next)
+      return "'" + word + "' is not a subcommand of " + path + " (its subcommands are " + duet::joinNames(names, " and ") +
+             ")" + duet::didYouMean(word, names);
+    level = next;
+    path += " " + word;
+  }
 }
 
 }  // namespace
@@ -90,6 +119,10 @@ int main(int argc, char** argv) {
   g->add_option("--none-count", gen.none_count, "queries per obstacle-free cell")->capture_default_str();
   g->add_option("--obstacle-count", gen.obstacle_count, "queries per obstacle cell")->capture_default_str();
 
+  if (const std::string error = checkSubcommands(app, argc, argv); !error.empty()) {
+    std::cerr << "duet: " << error << "\n";
+    return kExitBadInput;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

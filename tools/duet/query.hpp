@@ -2,6 +2,7 @@
 /// The query files of the duet program (format in docs/cli.md) and the `duet plan` logic, header-only so that
 /// tests/tools can include it. Not a hot path. Thread-safety: parseQuery/makeProblem are reentrant; a loaded
 /// Problem is shared as const, one Pipeline per thread.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,11 +10,13 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "duet/engine/export.hpp"
 #include "duet/engine/pipeline.hpp"
 #include "duet/engine/problem.hpp"
 #include "duet/kinematics/json_reader.hpp"
+#include "duet/kinematics/names.hpp"
 
 namespace duet::cli {
 
@@ -65,11 +68,22 @@ inline std::string resolveQueryPath(const JsonReader& reader, const std::string&
 
 namespace detail {
 
+/// Fails naming `path.key` when `obj` has a member whose key is not in `known`, with the known names and the
+/// nearest of them ("did you mean").
+inline void rejectUnknown(const JsonReader& rd, const nlohmann::json& obj, const std::vector<std::string>& known,
+                          const std::string& path, const std::string& what) {
+  for (const auto& [k, v] : obj.items()) {
+    if (std::find(known.begin(), known.end(), k) != known.end()) continue;
+    rd.fail(path.empty() ? k : path + "." + k, "", "unknown " + what + " (expected " + joinNames(known) + ")" + didYouMean(k, known));
+  }
+}
+
 inline EndpointSpec parseEndpoint(const JsonReader& rd, const nlohmann::json& q, const std::string& key) {
   EndpointSpec e;
   e.field = key;
   const nlohmann::json& j = rd.require(q, key, "");
   if (!j.is_object()) rd.fail(key, j.dump(), "must be an object {\"left\": [..], \"right\": [..]} or {\"pose\": {..}}");
+  rejectUnknown(rd, j, {"left", "right", "pose"}, key, "endpoint field");
   if (j.contains("pose")) {
     e.is_pose = true;
     e.X_WT = rd.pose(j, "pose", key);
@@ -100,12 +114,8 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
   out.file = path;
   try {
     if (!q.is_object()) rd.fail("", q.dump().substr(0, 40), "a query must be a JSON object");
-    for (const auto& [k, v] : q.items()) {
-      static const char* kKnown[] = {"setup", "scene", "constraint", "start", "goal", "orientation", "options", "description"};
-      bool known = false;
-      for (const char* n : kKnown) known = known || k == n;
-      if (!known) rd.fail(k, "", "unknown field");
-    }
+    detail::rejectUnknown(rd, q, {"setup", "scene", "constraint", "start", "goal", "orientation", "options", "description"},
+                          "", "field");
     out.setup_file = resolveQueryPath(rd, rd.string(q, "setup", ""), robots_dir);
     if (q.contains("scene") && !q.at("scene").is_null()) {
       const std::string s = rd.string(q, "scene", "");
@@ -116,6 +126,7 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
       if (c.is_string()) {
         out.constraint = c.get<std::string>();
       } else if (c.is_object()) {
+        detail::rejectUnknown(rd, c, {"xyz", "rpy"}, "constraint", "constraint field");
         out.explicit_X_LR = rd.inlinePose(c, "constraint");
         out.constraint = "explicit";
       } else {
@@ -127,6 +138,7 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
     if (q.contains("orientation")) {
       const nlohmann::json& o = q.at("orientation");
       if (!o.is_object()) rd.fail("orientation", o.dump(), "must be {\"rpy\": [..], \"free_yaw\": bool}");
+      detail::rejectUnknown(rd, o, {"rpy", "free_yaw"}, "orientation", "orientation field");
       out.orientation.enabled = true;
       out.orientation.R_WT = rd.inlinePose(o, "orientation").linear();
       if (o.contains("free_yaw")) out.orientation.free_yaw = detail::boolean(rd, o, "free_yaw", "orientation");
@@ -135,6 +147,10 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
     if (q.contains("options")) {
       const nlohmann::json& o = q.at("options");
       if (!o.is_object()) rd.fail("options", o.dump(), "must be an object");
+      detail::rejectUnknown(rd, o,
+                            {"seed", "time_limit", "sampler", "preimages", "leader", "simplify", "tighten", "route_search",
+                             "cost", "control_rate"},
+                            "options", "option");
       for (const auto& [k, v] : o.items()) {
         const std::string f = "options." + k;
         if (k == "seed") {
@@ -172,8 +188,6 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
           if (out.control_rate < kMinControlRate || out.control_rate > kMaxControlRate)
             rd.fail(f, v.dump(), "must be in [" + std::to_string(static_cast<int>(kMinControlRate)) + ", " +
                                      std::to_string(static_cast<int>(kMaxControlRate)) + "] Hz");
-        } else {
-          rd.fail(f, "", "unknown option");
         }
       }
     }
