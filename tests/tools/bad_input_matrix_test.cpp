@@ -653,6 +653,18 @@ TEST_CASE("duet plan exits 1 with no valid goal preimage naming the pose for an 
   CHECK(r.code == 1);
   CHECK_THAT(r.out, Catch::Contains("planning failed (no valid goal preimage: goal: the leader (left arm) cannot reach "
                                     "the pose at xyz (5, 0, 0.3))"));
+  // stderr names the query field that holds the pose, and its value.
+  CHECK_THAT(r.err, Catch::Contains("goal_unreachable.json: goal.pose: no valid goal preimage: the leader (left arm) "
+                                    "cannot reach the pose at xyz (5, 0, 0.3)"));
+  CHECK_THAT(r.err, Catch::Contains("(value '{\"xyz\": [5, 0, 0.3], \"rpy\": [3.14159, 0, 0]}')"));
+  // The same for the start.
+  q = ur5Query();
+  q["start"] = {{"pose", {{"xyz", {0.0, -4.0, 0.3}}, {"rpy", {3.14159, 0, 0}}}}};
+  const CliRun s = plan(writeJson("start_unreachable.json", q));
+  INFO(s.out << s.err);
+  CHECK(s.code == 1);
+  CHECK_THAT(s.err, Catch::Contains("start_unreachable.json: start.pose: no valid start preimage: "));
+  CHECK_THAT(s.err, Catch::Contains("xyz (0, -4, 0.3)"));
 }
 
 TEST_CASE("duet plan exits 1 with the rejection counts for a goal pose whose every preimage collides",
@@ -937,4 +949,30 @@ TEST_CASE("duet names the subcommands and the nearest one for a mistyped or miss
   const CliRun help = runDuet({"bench", "--help"});
   CHECK(help.code == 0);
   CHECK_THAT(help.out, Catch::Contains("platforms"));
+}
+
+TEST_CASE("duet plan blames the control rate, not the limits, when only the rate makes a trajectory too long to sample",
+          "[tools][bad_input]") {
+  // Slow arms (0.05 rad/s^2): a trajectory of tens of seconds, tens of thousands of samples at 1 kHz, millions at
+  // 100 kHz (above the 600 000-sample cap).
+  json setup = ur5Setup();
+  for (const char* a : {"left", "right"}) setup["arms"][a]["acceleration_limits"] = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05};
+  json q = ur5Query();
+  const json rec = platformQuery("dual_ur5", "ur5_sparse", "T1");
+  q["start"] = {{"pose", rec.at("start").at("leader_tool")}};
+  q["goal"] = {{"pose", rec.at("goal").at("leader_tool")}};
+  q["setup"] = writeJson("slow_arms_setup.json", setup);
+  q["options"]["time_limit"] = 5.0 * test::kTimeScale;
+  q["options"]["simplify"] = false;  // a path independent of the load
+  q["options"]["control_rate"] = 100000;
+  const std::string file = writeJson("fast_rate_query.json", q);
+  const CliRun r = plan(file);
+  INFO(r.out << r.err);
+  CHECK(r.code == 1);
+  CHECK_THAT(r.out, Catch::Contains("retiming failed (the retimed trajectory lasts "));
+  CHECK_THAT(r.out, Catch::Contains("samples at 100000 Hz exceed max_samples = 600000; the control rate is too high for "
+                                    "a trajectory this long: at most "));
+  CHECK_THAT(r.out, !Catch::Contains("check the velocity and acceleration limits"));
+  CHECK_THAT(r.err, Catch::Contains(file + ": options.control_rate: "));
+  CHECK_THAT(r.err, Catch::Contains("(value '100000')"));
 }

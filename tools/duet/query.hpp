@@ -4,6 +4,7 @@
 /// Problem is shared as const, one Pipeline per thread.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -16,6 +17,7 @@
 #include "duet/engine/pipeline.hpp"
 #include "duet/engine/problem.hpp"
 #include "duet/kinematics/json_reader.hpp"
+#include "duet/kinematics/lie.hpp"
 #include "duet/kinematics/names.hpp"
 
 namespace duet::cli {
@@ -100,6 +102,34 @@ inline bool boolean(const JsonReader& rd, const nlohmann::json& obj, const std::
   const nlohmann::json& v = rd.require(obj, key, path);
   if (!v.is_boolean()) rd.fail(path.empty() ? key : path + "." + key, v.dump(), "must be true or false");
   return v.get<bool>();
+}
+
+/// "goal.pose: no valid goal preimage: <why> (value '{"xyz": [..], "rpy": [..]}')" for a pose endpoint whose
+/// preimages all failed; `why` is the planner's message (its "goal: " prefix dropped: the field says it).
+inline std::string unreachableMessage(const EndpointSpec& e, std::string why) {
+  if (why.rfind(e.field + ": ", 0) == 0) why = why.substr(e.field.size() + 2);
+  const Eigen::Vector3d p = e.X_WT.translation(), rpy = rotationToRpy(e.X_WT.linear());
+  char value[160];
+  std::snprintf(value, sizeof value, "{\"xyz\": [%.6g, %.6g, %.6g], \"rpy\": [%.6g, %.6g, %.6g]}", p.x() + 0.0, p.y() + 0.0, p.z() + 0.0, rpy.x() + 0.0,
+                rpy.y() + 0.0, rpy.z() + 0.0);  // + 0.0: no "-0"
+  return e.field + ".pose: no valid " + e.field + " preimage: " + why + " (value '" + value + "')";
+}
+
+/// The pipeline refuses a trajectory with more samples than PipelineSettings::max_samples and blames the
+/// velocity and acceleration limits (a trajectory of hours). When the same trajectory would fit at the default
+/// rate, the query's control rate is what cannot be met: returns the message that says so, else "".
+inline std::string rateMessage(const PipelineSettings& s, const PipelineResult& r) {
+  if (r.status != PipelineStatus::kRetimingFailed || r.trajectory.size() > 0 || !(r.duration > 0.0)) return "";
+  auto samples = [&](double rate) { return std::ceil(r.duration * rate - 1e-9) + 1.0; };
+  const double cap = s.max_samples;
+  if (!(samples(s.control_rate) > cap) || samples(kDefaultControlRate) > cap || s.control_rate <= kDefaultControlRate) return "";
+  std::ostringstream os;
+  os << "the retimed trajectory lasts " << r.duration << " s: " << static_cast<long long>(samples(s.control_rate))
+     << " samples at " << s.control_rate << " Hz exceed max_samples = " << s.max_samples
+     << "; the control rate is too high for a trajectory this long: at most "
+     << static_cast<long long>((cap - 1.0) / r.duration) << " Hz fits (at " << kDefaultControlRate << " Hz it has "
+     << static_cast<long long>(samples(kDefaultControlRate)) << " samples)";
+  return os.str();
 }
 
 }  // namespace detail
@@ -324,8 +354,9 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
   }
   const Query& query = q.value();
   const Problem& problem = p.value();
-  Pipeline pipe(problem, makeSettings(query));
-  const PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
+  const PipelineSettings settings = makeSettings(query);
+  Pipeline pipe(problem, settings);
+  PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
   // A start or goal that is not a valid state, or settings and endpoints that contradict each other, are bad
   // input: checked before any search, so retrying cannot help (docs/errors.md).
   const PlanStatus ps = r.plan.status;
@@ -333,6 +364,15 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
       (ps == PlanStatus::kInvalidInput || ps == PlanStatus::kInvalidStart || ps == PlanStatus::kInvalidGoal)) {
     err << "duet: bad query: " << query_file << ": " << r.plan.message << " (" << to_string(ps) << ")\n";
     return kExitBadInput;
+  }
+  // A pose without a valid preimage (out of reach, or every preimage invalid): the query field that holds it.
+  if (r.status == PipelineStatus::kPlanningFailed && (ps == PlanStatus::kNoStartPreimage || ps == PlanStatus::kNoGoalPreimage)) {
+    const EndpointSpec& e = ps == PlanStatus::kNoStartPreimage ? query.start : query.goal;
+    if (e.is_pose) err << "duet: " << query_file << ": " << detail::unreachableMessage(e, r.plan.message) << "\n";
+  }
+  if (const std::string m = detail::rateMessage(settings, r); !m.empty()) {
+    r.message = m;
+    err << "duet: " << query_file << ": options.control_rate: " << m << " (value '" << query.control_rate << "')\n";
   }
   const ExportInfo info = makeInfo(query, problem);
   out << "query:         " << query_file << " (" << info.setup << ", " << (info.scene.empty() ? "no scene" : info.scene)
