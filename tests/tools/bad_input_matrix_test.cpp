@@ -951,6 +951,29 @@ TEST_CASE("duet names the subcommands and the nearest one for a mistyped or miss
   CHECK_THAT(help.out, Catch::Contains("platforms"));
 }
 
+TEST_CASE("bench platforms exits 2 naming the filter when an --only filter matches no cell", "[tools][bad_input]") {
+  const std::string queries = test::robotsPath("queries/platforms.json");
+  struct Case {
+    std::string only;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {"ur6", {"--only: 'ur6' matches no cell of " + queries, "platforms kinova_gen3 and ur5", "did you mean 'ur5'?"}},
+      {"ur5,gen4", {"--only: 'gen4' matches no cell", "did you mean 'gen3'?"}},
+      {"sprase/T1", {"--only: 'sprase/T1' matches no cell"}},
+      {",", {"--only: no cell filter in ','"}},
+  };
+  for (const Case& c : cases) {
+    const fs::path json_out = scratch() / "only.json";
+    fs::remove(json_out);
+    const CliRun r = runDuet({"bench", "platforms", "--quick", "--only", c.only, "--json", json_out.string()});
+    INFO("--only " << c.only << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    for (const auto& n : c.needles) CHECK_THAT(r.err, Catch::Contains(n));
+    CHECK_FALSE(fs::exists(json_out));  // refused before running anything
+  }
+}
+
 TEST_CASE("duet plan blames the control rate, not the limits, when only the rate makes a trajectory too long to sample",
           "[tools][bad_input]") {
   // Slow arms (0.05 rad/s^2): a trajectory of tens of seconds, tens of thousands of samples at 1 kHz, millions at

@@ -2,6 +2,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <chrono>
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
@@ -126,12 +127,68 @@ void requireOmplLog(const std::string& path, std::size_t planners, std::size_t r
   REQUIRE_FALSE(std::getline(in, line));
 }
 
+// An OMPL benchmark log split into its preamble lines and, per planner, its properties and run fields.
+struct OmplLog {
+  std::map<std::string, std::string> preamble;  // "experiment", "host", "seed", "runs", "collect", ...
+  std::vector<std::string> setup;
+  std::vector<std::string> planners;
+  std::map<std::string, std::vector<std::string>> properties;
+  std::map<std::string, std::vector<std::vector<std::string>>> runs;
+};
+
+OmplLog readOmplLog(const std::string& path) {
+  std::ifstream in(path);
+  REQUIRE(in.good());
+  OmplLog log;
+  std::string line;
+  auto next = [&] {
+    REQUIRE(std::getline(in, line));
+    return line;
+  };
+  log.preamble["version"] = next();
+  log.preamble["experiment"] = next();
+  log.preamble["host"] = next();
+  log.preamble["date"] = next();
+  REQUIRE(next() == "<<<|");
+  while (next() != "|>>>") log.setup.push_back(line);
+  REQUIRE(next() == "<<<|");
+  while (next() != "|>>>") {
+  }
+  for (const char* key : {"seed", "time limit", "memory", "runs", "collect"}) log.preamble[key] = next();
+  const int enums = std::stoi(next());
+  for (int e = 0; e < enums; ++e) log.preamble["enum " + std::to_string(e)] = next();
+  const int planners = std::stoi(next());
+  for (int p = 0; p < planners; ++p) {
+    const std::string name = next();
+    log.planners.push_back(name);
+    const int common = std::stoi(next());
+    for (int k = 0; k < common; ++k) next();
+    const int props = std::stoi(next());
+    for (int k = 0; k < props; ++k) log.properties[name].push_back(next());
+    const int runs = std::stoi(next());
+    for (int k = 0; k < runs; ++k) {
+      const std::string values = next();
+      std::vector<std::string> fields;
+      std::size_t start = 0;
+      for (std::size_t at; (at = values.find("; ", start)) != std::string::npos; start = at + 2)
+        fields.push_back(values.substr(start, at - start));
+      log.runs[name].push_back(fields);
+    }
+    REQUIRE(next() == ".");
+  }
+  return log;
+}
+
+double leadingNumber(const std::string& line) { return std::stod(line.substr(0, line.find(' '))); }
+
 }  // namespace
 
 TEST_CASE("bench platforms gives the same per-query trajectory hashes with one and with two threads") {
   const std::string common = "--quick --only kinova_gen3/none/T1,kinova_gen3/none/T3 --deterministic --time-limit 10 --baseline";
   const std::string d1 = tempDir("threads1"), d2 = tempDir("threads2");
+  const auto t0 = std::chrono::steady_clock::now();
   REQUIRE(runBench(common + " --threads 1 --json " + d1 + "/r.json --ompl-log " + d1 + "/ompl", d1) == 0);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   REQUIRE(runBench(common + " --threads 2 --json " + d2 + "/r.json", d2) == 0);
   const nlohmann::json a = readJson(d1 + "/r.json"), b = readJson(d2 + "/r.json");
   REQUIRE(a.at("cells").size() == 2);
@@ -158,10 +215,17 @@ TEST_CASE("bench platforms gives the same per-query trajectory hashes with one a
   const std::string md = readFile(d1 + "/out.txt");
   REQUIRE(md.find("| naive baseline |") != std::string::npos);
   REQUIRE(md.find("| **duet** |") != std::string::npos);
+  double cells_collect = 0;
   for (const char* cell : {"kinova_gen3_none_T1", "kinova_gen3_none_T3"}) {
     INFO(cell);
     requireOmplLog(d1 + "/ompl/" + cell + ".log", 2, 3);
+    const double collect = leadingNumber(readOmplLog(d1 + "/ompl/" + cell + ".log").preamble.at("collect"));
+    CHECK(collect > 0.0);
+    cells_collect += collect;
   }
+  // Each cell's collection time is its own (its runs' wall times): together they fit in the whole run's wall
+  // time (one thread), which each cell's log used to state.
+  CHECK(cells_collect <= wall);
 }
 
 TEST_CASE("a per-cell success floor fails the run and names every cell below it") {
@@ -175,4 +239,37 @@ TEST_CASE("a per-cell success floor fails the run and names every cell below it"
   }
   // Without the floor the same run succeeds (no overall floor either).
   REQUIRE(runBench("--quick --only gen3/none/T1 --time-limit 0.000001", d) == 0);
+}
+
+TEST_CASE("failed runs leave the values they do not have empty in the OMPL log and null in the JSON") {
+  const std::string d = tempDir("failed_fields");
+  // A limit far too short for any plan: every duet run times out before it has a path.
+  REQUIRE(runBench("--quick --only gen3/none/T1 --time-limit 0.000001 --json " + d + "/r.json --ompl-log " + d + "/ompl", d) == 0);
+  const OmplLog log = readOmplLog(d + "/ompl/kinova_gen3_none_T1.log");
+  const auto& props = log.properties.at("duet");
+  auto column = [&](const std::string& p) {
+    const auto it = std::find(props.begin(), props.end(), p);
+    REQUIRE(it != props.end());
+    return static_cast<std::size_t>(it - props.begin());
+  };
+  const auto& runs = log.runs.at("duet");
+  REQUIRE(runs.size() == 3);
+  for (const auto& run : runs) {
+    REQUIRE(run.size() == props.size());
+    CHECK(run[column("solved BOOLEAN")] == "0");
+    CHECK(run[column("verified BOOLEAN")] == "0");
+    for (const char* p : {"solution length REAL", "simplified solution length REAL", "trajectory duration REAL",
+                          "simplification time REAL"}) {
+      INFO(p);
+      CHECK(run[column(p)].empty());
+    }
+    CHECK_FALSE(run[column("time REAL")].empty());  // the time spent is a value the run has
+    CHECK_FALSE(run[column("pipeline time REAL")].empty());
+  }
+  for (const auto& run : readJson(d + "/r.json").at("cells").at(0).at("runs")) {
+    CHECK(run.at("length").is_null());
+    CHECK(run.at("raw_length").is_null());
+    CHECK(run.at("duration_s").is_null());
+    CHECK(run.at("t_plan_s").is_number());
+  }
 }

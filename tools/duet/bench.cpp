@@ -20,47 +20,12 @@
 #include "commands.hpp"
 #include "duet/engine/naive_baseline.hpp"
 #include "duet/kinematics/lie.hpp"
+#include "platforms_report.hpp"
 #include "query.hpp"
 
 namespace duet::cli {
 
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-double mean(const std::vector<double>& v) {
-  if (v.empty()) return std::nan("");
-  double s = 0;
-  for (double x : v) s += x;
-  return s / static_cast<double>(v.size());
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
-std::string fmt(double v, int digits = 2) {
-  if (!std::isfinite(v)) return "–";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
-std::string fmtJson(const nlohmann::json& v, int digits = 2) {
-  return v.is_number() ? fmt(v.get<double>(), digits) : std::string("–");
-}
-
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 Expected<nlohmann::json> paperResults(const std::string& robots_dir) {
   return JsonReader::parseFile((std::filesystem::path(robots_dir) / "queries" / "paper_results.json").string());
@@ -386,10 +351,6 @@ int outcomeIndex(const std::string& name) {
   return 3;  // planning failed
 }
 
-/// Baseline failure classes counted per cell (failureClass() of the engine, plus "pipeline": a baseline path
-/// that the retiming/verification pipeline rejected).
-constexpr const char* kBaselineFailures[] = {"jump", "unreachable", "collision", "timeout", "branch", "endpoint", "pipeline"};
-
 struct RunRecord {
   bool solved = false;    ///< the planner (baseline: leader planning and follower pass) returned a path
   bool verified = false;  ///< the pipeline verified the trajectory
@@ -454,10 +415,14 @@ void recordPipeline(const PipelineResult& r, RunRecord& rec) {
   rec.status = to_string(r.status);
   rec.outcome = pipelineOutcome(r);
   rec.message = r.message;
-  rec.length = r.length;
-  rec.raw_length = r.raw_length;
-  rec.duration = r.duration;
-  rec.t_simplify = r.times.simplify;
+  // Values a run does not have stay NaN (null in the JSON, an empty field in the OMPL log), not the result's
+  // zero-initialised members: no processed path (planning failed) has no length and no simplification time,
+  // no retimed trajectory has no duration.
+  const bool processed = !r.path.empty();
+  rec.length = processed ? r.length : std::nan("");
+  rec.raw_length = processed ? r.raw_length : std::nan("");
+  rec.t_simplify = processed ? r.times.simplify : std::nan("");
+  rec.duration = r.trajectory.size() > 0 || r.duration > 0.0 ? r.duration : std::nan("");
   if (rec.verified) {
     const Eigen::MatrixXd& q = r.trajectory.q;
     rec.hash = fnv1a(q.data(), sizeof(double) * static_cast<std::size_t>(q.size()));
@@ -506,40 +471,6 @@ RunRecord runBaseline(const Problem& problem, const PipelineSettings& settings, 
   return rec;
 }
 
-/// Aggregates of one row (method) of a cell, over its verified runs.
-struct RowSummary {
-  int n = 0, verified = 0;
-  std::vector<double> t_plan, length, t_pipe;
-  std::map<std::string, int> failures;  // baseline failure classes
-  [[nodiscard]] double psr() const { return n ? 100.0 * verified / n : std::nan(""); }
-};
-
-RowSummary summarize(const std::vector<RunRecord>& runs) {
-  RowSummary s;
-  s.n = static_cast<int>(runs.size());
-  for (const RunRecord& r : runs) {
-    if (!r.failure.empty()) ++s.failures[r.failure];
-    if (!r.verified) continue;
-    ++s.verified;
-    s.t_plan.push_back(r.t_plan);
-    s.length.push_back(r.length);
-    s.t_pipe.push_back(r.t_pipe);
-  }
-  return s;
-}
-
-nlohmann::json summaryJson(const RowSummary& s) {
-  return {{"n", s.n},
-          {"verified", s.verified},
-          {"psr", num(s.psr())},
-          {"t_plan_mean_s", num(mean(s.t_plan))},
-          {"t_plan_median_s", num(median(s.t_plan))},
-          {"length_mean", num(mean(s.length))},
-          {"t_pipe_mean_s", num(mean(s.t_pipe))},
-          {"t_pipe_median_s", num(median(s.t_pipe))},
-          {"t_pipe_p95_s", num(percentile(s.t_pipe, 0.95))}};
-}
-
 nlohmann::json runJson(const RunRecord& r, int query) {
   nlohmann::json j = {{"query", query},         {"status", r.status},          {"outcome", r.outcome},
                       {"t_plan_s", num(r.t_plan)}, {"t_pipe_s", num(r.t_pipe)}, {"length", num(r.length)},
@@ -583,10 +514,49 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
     Problem problem;
     std::vector<std::pair<Query, int>> queries;  // query, index in the set
     std::vector<std::vector<RunRecord>> results;  // [method][query]
+    double collect_s = 0.0;  // wall time of this cell's runs, summed over the runs (any thread)
   };
   std::vector<Cell> cells;
   try {
     const nlohmann::json& jc = rd.require(qs.value(), "cells", "");
+    if (!jc.is_array()) rd.fail("cells", jc.dump().substr(0, 40), "expected an array of cells");
+    // --only: a comma-separated list of substrings; a cell runs when any of them occurs in its tag. Every item
+    // must match some cell (a typo would otherwise silently drop its cells), checked before any problem loads.
+    std::vector<std::string> only, tags, kinds[3], words;
+    if (!opt.only.empty()) {
+      std::stringstream list(opt.only);
+      for (std::string item; std::getline(list, item, ',');)
+        if (!item.empty()) only.push_back(item);
+      if (only.empty()) {
+        std::cerr << "duet: --only: no cell filter in '" << opt.only << "' (expected FILTER[,FILTER...])\n";
+        return kExitBadInput;
+      }
+    }
+    for (std::size_t c = 0; c < jc.size(); ++c) {
+      const std::string path = "cells[" + std::to_string(c) + "]";
+      tags.push_back(rd.string(jc[c], "platform", path) + "/" + rd.string(jc[c], "scene_kind", path) + "/" +
+                     rd.string(jc[c], "constraint", path));
+      const char* keys[] = {"platform", "scene_kind", "constraint"};
+      for (int k = 0; k < 3; ++k) {
+        const std::string w = jc[c].at(keys[k]).get<std::string>();
+        if (std::find(kinds[k].begin(), kinds[k].end(), w) != kinds[k].end()) continue;
+        kinds[k].push_back(w);
+        // Suggestions also from the parts of a name ("gen4" -> "gen3" of kinova_gen3).
+        words.push_back(w);
+        std::stringstream parts(w);
+        for (std::string part; std::getline(parts, part, '_');)
+          if (part != w) words.push_back(part);
+      }
+    }
+    for (const std::string& item : only) {
+      if (std::any_of(tags.begin(), tags.end(), [&](const std::string& t) { return t.find(item) != std::string::npos; }))
+        continue;
+      std::cerr << "duet: --only: '" << item << "' matches no cell of " << file
+                << " (cells are named platform/scene/constraint: platforms " << joinNames(kinds[0], " and ") << ", scenes "
+                << joinNames(kinds[1], " and ") << ", constraints " << joinNames(kinds[2], " and ") << ")"
+                << didYouMean(item, words) << "\n";
+      return kExitBadInput;
+    }
     for (std::size_t c = 0; c < jc.size(); ++c) {
       const std::string path = "cells[" + std::to_string(c) + "]";
       const nlohmann::json& cj = jc[c];
@@ -594,14 +564,10 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       cell.platform = rd.string(cj, "platform", path);
       cell.scene_kind = rd.string(cj, "scene_kind", path);
       cell.constraint = rd.string(cj, "constraint", path);
-      const std::string tag = cell.platform + "/" + cell.scene_kind + "/" + cell.constraint;
-      if (!opt.only.empty()) {
-        // A comma-separated list of substrings: the cell runs when any of them occurs in its tag.
-        bool match = false;
-        std::stringstream list(opt.only);
-        for (std::string item; std::getline(list, item, ',');) match = match || (!item.empty() && tag.find(item) != std::string::npos);
-        if (!match) continue;
-      }
+      const std::string& tag = tags[c];
+      if (!only.empty() &&
+          std::none_of(only.begin(), only.end(), [&](const std::string& item) { return tag.find(item) != std::string::npos; }))
+        continue;
       Query base;
       base.setup_file = resolveQueryPath(rd, rd.string(cj, "setup", path), robots_dir);
       base.scene_file = resolveQueryPath(rd, rd.string(cj, "scene", path), robots_dir);
@@ -672,9 +638,12 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       if (method == Method::kBaseline) settings.route_search = false;  // the paper's method, as published
       // Results independent of machine load: shortcutting bounded by its attempt count only.
       if (opt.deterministic) settings.shortcut_time_limit = std::numeric_limits<double>::infinity();
+      const auto t_job = std::chrono::steady_clock::now();
       RunRecord rec = method == Method::kBaseline ? runBaseline(cell.problem, settings, q) : runDuet(cell.problem, settings, q);
+      const double job_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_job).count();
       {
         std::lock_guard<std::mutex> lock(print);
+        cell.collect_s += job_s;
         ++done;
         const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
         const double eta = elapsed / static_cast<double>(done) * static_cast<double>(jobs.size() - done);
@@ -689,115 +658,43 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
   std::vector<std::thread> pool;
   for (int t = 0; t < std::max(1, opt.threads); ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
-  const double total_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
+  // The results as JSON (runs only), then every summary from the runs: `bench merge` summarizes merged shards
+  // through the same function.
   const std::string machine = machineName();
-  std::cout << "## platforms (Table II layout)" << (opt.quick ? " --quick (3 queries per cell)" : "") << ", time limit "
-            << opt.time_limit << " s, " << (opt.from_poses ? "from poses" : "from configurations") << ", threads "
-            << opt.threads << (opt.no_simplify ? ", simplification off" : "")
-            << (opt.route_search ? ", route search on (duet rows)" : "") << "\n\nmachine: " << machine << "\n\n";
-  std::cout << "| platform | T | scene | planner | n | PSR % | t_plan mean [s] | t_plan median | length mean | t_pipe mean | "
-               "t_pipe median | t_pipe p95 | paper PSR | paper t_plan | paper length | paper t_pipe |\n";
-  std::cout << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json out_cells = nlohmann::json::array();
-  int total_ok = 0, total = 0;
-  std::vector<std::string> below_floor;
-  std::vector<std::pair<double, double>> ablation_pipe, ablation_length;  // (simplified, not simplified) per query
   for (const Cell& cell : cells) {
-    nlohmann::json cj = {{"platform", cell.platform}, {"scene", cell.scene_kind}, {"constraint", cell.constraint}};
+    nlohmann::json cj = {{"platform", cell.platform}, {"scene", cell.scene_kind}, {"constraint", cell.constraint},
+                         {"collect_time_s", cell.collect_s}};
     for (std::size_t m = 0; m < methods.size(); ++m) {
-      const Method method = methods[m];
-      const RowSummary s = summarize(cell.results[m]);
-      std::string paper_cols = "– | – | – | –";
-      const char* paper_key = method == Method::kDuet ? (opt.no_simplify ? nullptr : "ours")
-                              : method == Method::kBaseline ? "baseline"
-                                                            : nullptr;
-      if (paper.ok() && paper_key) {
-        const auto& pj = paper.value();
-        if (pj.contains("kinova_ur5") && pj["kinova_ur5"].contains(cell.platform) &&
-            pj["kinova_ur5"][cell.platform].contains(cell.constraint) &&
-            pj["kinova_ur5"][cell.platform][cell.constraint].contains(paper_key)) {
-          const auto& v = pj["kinova_ur5"][cell.platform][cell.constraint][paper_key][cell.scene_kind];
-          paper_cols = fmtJson(v[0], 1) + " | " + fmtJson(v[1]) + " | " + fmtJson(v[2], 1) + " | " + fmtJson(v[3]);
-        }
-      }
-      std::cout << "| " << cell.platform << " | " << cell.constraint << " | " << cell.scene_kind << " | "
-                << (method == Method::kDuet ? "**duet**" : methodName(method)) << " | " << s.n << " | "
-                << fmt(s.psr(), 1) << " | " << fmt(mean(s.t_plan), 3) << " | " << fmt(median(s.t_plan), 3) << " | "
-                << fmt(mean(s.length), 1) << " | " << fmt(mean(s.t_pipe), 3) << " | " << fmt(median(s.t_pipe), 3)
-                << " | " << fmt(percentile(s.t_pipe, 0.95), 3) << " | " << paper_cols << " |\n";
       nlohmann::json runs = nlohmann::json::array();
       for (std::size_t k = 0; k < cell.results[m].size(); ++k)
         runs.push_back(runJson(cell.results[m][k], cell.queries[k].second));
-      nlohmann::json sj = summaryJson(s);
-      if (method == Method::kBaseline) {
-        nlohmann::json f = nlohmann::json::object();
-        for (const char* c : kBaselineFailures) f[c] = s.failures.count(c) ? s.failures.at(c) : 0;
-        sj["failures"] = f;
-      }
-      sj["runs"] = std::move(runs);
-      if (method == Method::kDuet) {
-        // The duet row stays at the cell level (the layout before the other rows existed).
-        for (auto& [key, value] : sj.items()) cj[key] = value;
-        total += s.n;
-        total_ok += s.verified;
-        if (opt.min_cell_success > 0.0 && s.n > 0 && s.psr() / 100.0 + 1e-12 < opt.min_cell_success)
-          below_floor.push_back(cell.platform + "/" + cell.scene_kind + "/" + cell.constraint + " (PSR " +
-                                fmt(s.psr(), 1) + " %)");
-      } else {
-        cj["planners"][methodKey(method)] = std::move(sj);
-      }
-      if (method == Method::kDuetNoSimplify) {
-        for (std::size_t k = 0; k < cell.results[m].size(); ++k) {
-          const RunRecord& on = cell.results[0][k];
-          const RunRecord& off = cell.results[m][k];
-          if (!on.verified || !off.verified) continue;
-          ablation_pipe.emplace_back(on.t_pipe, off.t_pipe);
-          ablation_length.emplace_back(on.length, off.length);
-        }
-      }
+      // The duet row stays at the cell level (the layout before the other rows existed).
+      if (methods[m] == Method::kDuet) cj["runs"] = std::move(runs);
+      else cj["planners"][methodKey(methods[m])]["runs"] = std::move(runs);
     }
     out_cells.push_back(std::move(cj));
   }
-  std::cout << "\npaper columns: the reference paper's Table II (100/30 queries per cell, 120 s limit, i7-11800H); "
-               "t_plan and t_pipe there are means.\n";
-  if (opt.baseline) {
-    const std::size_t b = static_cast<std::size_t>(std::find(methods.begin(), methods.end(), Method::kBaseline) - methods.begin());
-    std::cout << "\nnaive baseline failures (leader planned alone, follower by IK along the path):\n\n"
-                 "| platform | T | scene | n | verified | jump | unreachable | collision | timeout | branch | endpoint | "
-                 "pipeline |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const Cell& cell : cells) {
-      const RowSummary s = summarize(cell.results[b]);
-      std::cout << "| " << cell.platform << " | " << cell.constraint << " | " << cell.scene_kind << " | " << s.n << " | "
-                << s.verified;
-      for (const char* c : kBaselineFailures) std::cout << " | " << (s.failures.count(c) ? s.failures.at(c) : 0);
-      std::cout << " |\n";
-    }
-  }
-  nlohmann::json ablation = nullptr;
-  if (!ablation_pipe.empty()) {
-    double on_p = 0, off_p = 0, on_l = 0, off_l = 0;
-    for (const auto& [a, b] : ablation_pipe) on_p += a, off_p += b;
-    for (const auto& [a, b] : ablation_length) on_l += a, off_l += b;
-    const double dp = 100.0 * (off_p / on_p - 1.0), dl = 100.0 * (off_l / on_l - 1.0);
-    std::cout << "\nablation, simplification off vs on over the " << ablation_pipe.size()
-              << " queries verified by both: mean t_pipe " << (dp >= 0 ? "+" : "") << fmt(dp, 1) << " %, mean length "
-              << (dl >= 0 ? "+" : "") << fmt(dl, 1) << " % (paper: -20 % t_pipe, +32 % length)\n";
-    ablation = {{"paired_queries", ablation_pipe.size()}, {"t_pipe_change_percent", num(dp)},
-                {"length_change_percent", num(dl)}};
+  nlohmann::json result = {{"benchmark", "platforms"}, {"machine", machine}, {"quick", opt.quick},
+                           {"time_limit_s", opt.time_limit}, {"from_poses", opt.from_poses},
+                           {"simplify", !opt.no_simplify}, {"route_search", opt.route_search},
+                           {"deterministic", opt.deterministic},
+                           {"shard", std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count)},
+                           {"cells", std::move(out_cells)}};
+  summarizePlatforms(result);
+  printPlatformsReport(result, paper, ", threads " + std::to_string(opt.threads), std::cout);
+  std::vector<std::string> below_floor;
+  int total_ok = 0, total = 0;
+  for (const nlohmann::json& cj : result.at("cells")) {
+    const int n = cj.at("n").get<int>(), ok = cj.at("verified").get<int>();
+    total += n;
+    total_ok += ok;
+    if (opt.min_cell_success > 0.0 && n > 0 && static_cast<double>(ok) / n + 1e-12 < opt.min_cell_success)
+      below_floor.push_back(cellName(cj) + " (PSR " + fmtJson(cj.at("psr"), 1) + " %)");
   }
   const double rate = total ? static_cast<double>(total_ok) / total : 0.0;
-  std::cout << "\noverall duet verified " << total_ok << "/" << total << "\n";
-  if (!opt.json_file.empty()) {
-    nlohmann::json j = {{"benchmark", "platforms"}, {"machine", machine}, {"quick", opt.quick},
-                        {"time_limit_s", opt.time_limit}, {"from_poses", opt.from_poses},
-                        {"simplify", !opt.no_simplify}, {"route_search", opt.route_search},
-                        {"deterministic", opt.deterministic},
-                        {"shard", std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count)},
-                        {"cells", std::move(out_cells)}};
-    if (!ablation.is_null()) j["ablation"] = ablation;
-    if (!writeJson(opt.json_file, j)) return kExitBadInput;
-  }
+  if (!opt.json_file.empty() && !writeJson(opt.json_file, result)) return kExitBadInput;
   if (!opt.ompl_log_dir.empty()) {
     // One experiment per cell and file: the OMPL statistics script reads one experiment per log file.
     std::error_code ec;
@@ -821,7 +718,7 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
          << opt.time_limit << " seconds per run\n"
          << "0 MB per run\n"
          << cell.queries.size() << " runs per planner\n"
-         << total_time << " seconds spent to collect the data\n"
+         << cell.collect_s << " seconds spent to collect the data\n"
          << "1 enum types\nduet_outcome";
       for (const char* o : kOutcomes) os << "|" << o;
       os << "\n" << methods.size() << " planners\n";
