@@ -931,12 +931,12 @@ TEST_CASE("duet names the subcommands and the nearest one for a mistyped or miss
       {{"plna", "q.json"}, {"'plna' is not a subcommand of duet (its subcommands are plan, demo, bench and gen-queries)",
                             "did you mean 'plan'?"}},
       {{"bench", "platfroms", "--quick"},
-       {"'platfroms' is not a subcommand of duet bench (its subcommands are iiwa-shelves and platforms)",
+       {"'platfroms' is not a subcommand of duet bench (its subcommands are iiwa-shelves, platforms and merge)",
         "did you mean 'platforms'?"}},
       {{"gen-querys"}, {"did you mean 'gen-queries'?"}},
       {{"xyzzy"}, {"'xyzzy' is not a subcommand of duet"}},
       {{}, {"duet needs a subcommand: plan, demo, bench or gen-queries"}},
-      {{"bench"}, {"duet bench needs a subcommand: iiwa-shelves or platforms"}},
+      {{"bench"}, {"duet bench needs a subcommand: iiwa-shelves, platforms or merge"}},
   };
   for (const Case& c : cases) {
     const CliRun r = runDuet(c.args);
@@ -948,7 +948,7 @@ TEST_CASE("duet names the subcommands and the nearest one for a mistyped or miss
   // A correct subcommand still parses (its own missing argument is CLI11's error).
   const CliRun help = runDuet({"bench", "--help"});
   CHECK(help.code == 0);
-  CHECK_THAT(help.out, Catch::Contains("platforms"));
+  CHECK_THAT(help.out, Catch::Contains("merge"));
 }
 
 TEST_CASE("bench platforms exits 2 naming the filter when an --only filter matches no cell", "[tools][bad_input]") {
@@ -998,4 +998,72 @@ TEST_CASE("duet plan blames the control rate, not the limits, when only the rate
   CHECK_THAT(r.out, !Catch::Contains("check the velocity and acceleration limits"));
   CHECK_THAT(r.err, Catch::Contains(file + ": options.control_rate: "));
   CHECK_THAT(r.err, Catch::Contains("(value '100000')"));
+}
+
+TEST_CASE("bench merge exits 2 naming the file and what is wrong for shard outputs that do not make one run",
+          "[tools][bad_input]") {
+  auto shardJson = [](const std::string& shard, int query) {
+    return json{{"benchmark", "platforms"}, {"shard", shard}, {"time_limit_s", 10.0}, {"quick", true},
+                {"cells", {{{"platform", "ur5"}, {"scene", "none"}, {"constraint", "T1"}, {"collect_time_s", 1.0},
+                            {"runs", {{{"query", query}, {"outcome", "verified"}, {"status", "verified"},
+                                       {"t_plan_s", 0.1}, {"t_pipe_s", 0.2}, {"length", 3.0}}}}}}}};
+  };
+  const std::string s0 = writeJson("merge_s0.json", shardJson("0/2", 0));
+  const std::string s1 = writeJson("merge_s1.json", shardJson("1/2", 1));
+  const std::string out = (scratch() / "merge_out.json").string();
+  {  // The well-formed pair merges.
+    const CliRun r = runDuet({"bench", "merge", s0, s1, "--json", out});
+    INFO(r.err);
+    CHECK(r.code == 0);
+    const json m = readJson(out);
+    CHECK(m.at("cells").at(0).at("n") == 2);
+    CHECK(m.at("cells").at(0).at("collect_time_s") == 2.0);
+  }
+  json other_limit = shardJson("1/2", 1);
+  other_limit["time_limit_s"] = 20.0;
+  json no_shard = shardJson("1/2", 1);
+  no_shard.erase("shard");
+  json bad_query = shardJson("1/2", 1);
+  bad_query["cells"][0]["runs"][0]["query"] = "one";
+  json verified_without_length = shardJson("1/2", 1);
+  verified_without_length["cells"][0]["runs"][0]["length"] = nullptr;
+  json other_cell = shardJson("1/2", 1);
+  other_cell["cells"][0]["constraint"] = "T2";
+  const std::string three = writeJson("merge_s1_of_3.json", shardJson("1/3", 1));
+  const std::string dup = writeJson("merge_dup_query.json", shardJson("1/2", 0));
+  const std::string log_dir = (scratch() / "merge_logs").string();
+  fs::create_directories(log_dir);
+  const std::string truncated = writeText("merge_logs/cell.log", "duet version 0.1.0\nExperiment cell\nRunning on h\n");
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {{s0, "--json", out}, {"JSON results: shard 1/2 missing"}},
+      {{s0, s0, s1, "--json", out}, {s0 + ": shard: '0/2' is also given by " + s0}},
+      {{s0, three, "--json", out}, {three + ": shard: '1/3' is not a shard of the same run as " + s0}},
+      {{s0, writeJson("merge_limit.json", other_limit), "--json", out}, {"merge_limit.json: time_limit_s: differs from " + s0}},
+      {{s0, writeJson("merge_no_shard.json", no_shard), "--json", out}, {"merge_no_shard.json: shard: missing field"}},
+      {{s0, writeJson("merge_bad_query.json", bad_query), "--json", out},
+       {"merge_bad_query.json: cells[0].runs[0].query: expected an integer >= 0", "'\"one\"'"}},
+      {{s0, writeJson("merge_null_length.json", verified_without_length), "--json", out},
+       {"merge_null_length.json: cells[0].runs[0].length: a verified run needs a number"}},
+      {{s0, writeJson("merge_other_cell.json", other_cell), "--json", out}, {"no cell ur5/none/T1"}},
+      {{s0, dup, "--json", out}, {dup + ": cell ur5/none/T1, duet: query 0 is also in " + s0}},
+      {{writeText("merge_array.json", "[1, 2]"), "--json", out}, {"merge_array.json", "expected the JSON results of duet bench platforms"}},
+      {{writeText("merge_not_json.json", "{"), "--json", out}, {"merge_not_json.json", "invalid JSON"}},
+      {{s0, s1}, {"nothing to write: give --json F and/or --ompl-log DIR"}},
+      {{s0, s1, "--ompl-log", log_dir + "_out"}, {s0 + ": JSON results among the inputs but no --json output"}},
+      {{(scratch() / "no_such_shard.json").string(), "--json", out}, {"no_such_shard.json: no such file or directory"}},
+      {{log_dir, "--ompl-log", log_dir + "_out"}, {"cell.log:3: the log ends where"}},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"bench", "merge"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const CliRun r = runDuet(args);
+    INFO("inputs: " << c.args.front() << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("duet: bench merge: "));
+    for (const auto& n : c.needles) CHECK_THAT(r.err, Catch::Contains(n));
+  }
 }

@@ -273,3 +273,101 @@ TEST_CASE("failed runs leave the values they do not have empty in the OMPL log a
     CHECK(run.at("t_plan_s").is_number());
   }
 }
+
+TEST_CASE("bench merge of the shards gives the unsharded run's JSON results and OMPL logs, run by run") {
+  // Deterministic shortcutting: the trajectories (and hashes) do not depend on the shard or the load.
+  const std::string common =
+      "--quick --only kinova_gen3/none/T1,ur5/sparse/T2 --deterministic --time-limit 10 --baseline --ablation --threads 1";
+  const std::string full = tempDir("merge_full"), s0 = tempDir("merge_s0"), s1 = tempDir("merge_s1"), m = tempDir("merge_out");
+  REQUIRE(runBench(common + " --json " + full + "/r.json --ompl-log " + full + "/ompl", full) == 0);
+  REQUIRE(runBench(common + " --shard 0/2 --json " + s0 + "/r.json --ompl-log " + s0 + "/ompl", s0) == 0);
+  REQUIRE(runBench(common + " --shard 1/2 --json " + s1 + "/r.json --ompl-log " + s1 + "/ompl", s1) == 0);
+  // Shard 1 first: the merge orders by shard and query, not by argument order.
+  const std::string program = duet::test::binaryPath("bin/duet");
+  const std::string cmd = "\"" + program + "\" bench merge " + s1 + "/r.json " + s0 + "/r.json " + s1 + "/ompl " + s0 +
+                          "/ompl --json " + m + "/r.json --ompl-log " + m + "/ompl > " + m + "/out.txt 2> " + m + "/err.txt";
+  const int rc = std::system(cmd.c_str());
+  INFO(readFile(m + "/err.txt"));
+  REQUIRE(WIFEXITED(rc));
+  REQUIRE(WEXITSTATUS(rc) == 0);
+  CHECK(readFile(m + "/out.txt").find("| **duet** |") != std::string::npos);
+
+  // JSON: the same settings and cells; every run equal in every field that does not measure time.
+  const nlohmann::json a = readJson(full + "/r.json"), b = readJson(m + "/r.json");
+  const nlohmann::json shard0 = readJson(s0 + "/r.json"), shard1 = readJson(s1 + "/r.json");
+  CHECK(b.at("shard") == "0/1");
+  CHECK(b.at("merged_from") == nlohmann::json::array({"0/2", "1/2"}));
+  for (const char* key : {"benchmark", "quick", "time_limit_s", "from_poses", "simplify", "route_search", "deterministic", "shard"})
+    CHECK(a.at(key) == b.at(key));
+  REQUIRE(a.at("cells").size() == 2);
+  REQUIRE(b.at("cells").size() == 2);
+  const char* timing[] = {"t_plan_s", "t_pipe_s"};
+  int verified = 0;
+  for (std::size_t c = 0; c < 2; ++c) {
+    const auto& ca = a["cells"][c];
+    const auto& cb = b["cells"][c];
+    for (const char* key : {"platform", "scene", "constraint"}) CHECK(ca.at(key) == cb.at(key));
+    CHECK(cb.at("collect_time_s").get<double>() ==
+          Approx(shard0["cells"][c].at("collect_time_s").get<double>() + shard1["cells"][c].at("collect_time_s").get<double>()));
+    for (const std::string row : {"duet", "duet_no_simplify", "naive_baseline"}) {
+      const auto& ra = row == "duet" ? ca : ca.at("planners").at(row);
+      const auto& rb = row == "duet" ? cb : cb.at("planners").at(row);
+      INFO(ca.at("platform") << "/" << ca.at("scene") << "/" << ca.at("constraint") << " " << row);
+      REQUIRE(ra.at("runs").size() == 3);
+      REQUIRE(rb.at("runs").size() == 3);
+      for (std::size_t k = 0; k < 3; ++k) {
+        nlohmann::json x = ra["runs"][k], y = rb["runs"][k];
+        CHECK(y.at("query") == k);
+        for (const char* t : timing) {
+          CHECK(y.at(t).is_number());
+          x.erase(t);
+          y.erase(t);
+        }
+        CHECK(x == y);
+        verified += x.at("outcome") == "verified";
+      }
+      for (const char* key : {"n", "verified", "psr", "length_mean"}) CHECK(ra.at(key) == rb.at(key));
+      if (row == "naive_baseline") CHECK(ra.at("failures") == rb.at("failures"));
+      // The merged summary is computed from the merged runs (not copied from a shard).
+      std::vector<double> t_plan;
+      for (const auto& run : rb.at("runs"))
+        if (run.at("outcome") == "verified") t_plan.push_back(run.at("t_plan_s").get<double>());
+      std::sort(t_plan.begin(), t_plan.end());
+      if (t_plan.size() == 3) CHECK(rb.at("t_plan_median_s").get<double>() == t_plan[1]);
+    }
+  }
+  CHECK(verified >= 8);  // (12 of the 18 runs are duet rows; they verify here) the comparison covers real trajectories
+  CHECK(a.at("ablation").at("paired_queries") == b.at("ablation").at("paired_queries"));
+  CHECK(a.at("ablation").at("length_change_percent") == b.at("ablation").at("length_change_percent"));
+
+  // OMPL logs: the unsharded run's preamble and runs, up to host, date, timings and the shard note.
+  for (const char* cell : {"kinova_gen3_none_T1", "ur5_sparse_T2"}) {
+    INFO(cell);
+    requireOmplLog(m + "/ompl/" + cell + ".log", 3, 3);
+    const OmplLog x = readOmplLog(full + "/ompl/" + cell + ".log"), y = readOmplLog(m + "/ompl/" + cell + ".log");
+    const OmplLog y0 = readOmplLog(s0 + "/ompl/" + cell + ".log"), y1 = readOmplLog(s1 + "/ompl/" + cell + ".log");
+    for (const auto& [key, line] : x.preamble) {
+      if (key == "host" || key == "date" || key == "collect") continue;
+      CHECK(line == y.preamble.at(key));
+    }
+    CHECK(leadingNumber(y.preamble.at("collect")) ==
+          Approx(leadingNumber(y0.preamble.at("collect")) + leadingNumber(y1.preamble.at("collect"))).epsilon(1e-4));
+    CHECK(x.setup == std::vector<std::string>(y.setup.begin(), y.setup.end() - 1));
+    CHECK(y.setup.back() == "merged from shards 0/2 and 1/2");
+    CHECK(x.planners == y.planners);
+    for (const std::string& p : x.planners) {
+      CHECK(x.properties.at(p) == y.properties.at(p));
+      const auto& runs_x = x.runs.at(p);
+      const auto& runs_y = y.runs.at(p);
+      REQUIRE(runs_x.size() == runs_y.size());
+      for (std::size_t k = 0; k < runs_x.size(); ++k) {
+        for (std::size_t f = 0; f < x.properties.at(p).size(); ++f) {
+          const std::string& prop = x.properties.at(p)[f];
+          if (prop == "time REAL" || prop == "pipeline time REAL" || prop == "simplification time REAL") continue;
+          INFO(p << " run " << k << " " << prop);
+          CHECK(runs_x[k][f] == runs_y[k][f]);
+        }
+      }
+    }
+  }
+}

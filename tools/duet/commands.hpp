@@ -3,6 +3,7 @@
 /// generator. Each returns the program's exit code. Not thread-safe to call concurrently (prints to stdout).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "duet/engine/route_search.hpp"
 
@@ -41,6 +42,16 @@ struct PlatformBenchOptions {
   std::string ompl_log_dir;       ///< "" or a directory for OMPL benchmark logs (one file per cell)
 };
 int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_dir);
+
+/// Options of `duet bench merge`: the outputs of the shards of one `bench platforms` run (`--shard i/n`, every
+/// i of one n) merged into the outputs of one unsharded run.
+struct MergeOptions {
+  /// Shard outputs: `--json` files, `--ompl-log` directories (every *.log in them) or single .log files.
+  std::vector<std::string> inputs;
+  std::string json_file;     ///< "" or where to write the merged JSON (needs JSON inputs)
+  std::string ompl_log_dir;  ///< "" or where to write the merged OMPL logs (needs log inputs)
+};
+int benchMerge(const MergeOptions& opt, const std::string& robots_dir);
 
 /// Options of `duet gen-queries`.
 struct GenQueriesOptions {

@@ -112,6 +112,12 @@ int main(int argc, char** argv) {
                    "no wall-clock budget for shortcutting: results independent of load and thread count");
   b_plat->add_option("--ompl-log", plat.ompl_log_dir, "write OMPL benchmark logs, one per cell, into this directory");
 
+  MergeOptions merge;
+  auto* b_merge = bench->add_subcommand("merge", "merge the --json files and --ompl-log directories of the shards of one platforms run");
+  b_merge->add_option("inputs", merge.inputs, "shard outputs: JSON files, OMPL log directories or .log files")->required();
+  b_merge->add_option("--json", merge.json_file, "write the merged JSON results here");
+  b_merge->add_option("--ompl-log", merge.ompl_log_dir, "write the merged OMPL logs into this directory");
+
   GenQueriesOptions gen;
   auto* g = app.add_subcommand("gen-queries", "generate robots/queries/platforms.json (fixed seed)");
   g->add_option("--seed", gen.seed, "generator seed")->capture_default_str();
@@ -165,6 +171,7 @@ int main(int argc, char** argv) {
     }
     return benchPlatforms(plat, robots);
   }
+  if (b_merge->parsed()) return benchMerge(merge, robots);
   if (g->parsed()) return genQueries(gen, robots);
   return kExitBadInput;
 }
