@@ -231,3 +231,30 @@ TEST_CASE("duet plan with route search on the iiwa shelves verifies and reports 
   }
   CHECK(j.at("times_s").at("route").get<double>() > 0.0);
 }
+
+TEST_CASE("the demo query plans with the cartesian sampler and holds the tray level along the path (docs/cli.md)") {
+  const auto q = parseQuery(test::robotsPath("queries/demo_tray.json"), robotsDir());
+  REQUIRE(q.ok());
+  const Query& query = q.value();
+  CHECK(query.sampler == SamplerMode::kCartesian);
+  REQUIRE(query.orientation.enabled);
+  CHECK(query.orientation.free_yaw);
+  const auto p = makeProblem(query);
+  REQUIRE(p.ok());
+  Pipeline pipe(p.value(), makeSettings(query));
+  const PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
+  INFO(r.message);
+  REQUIRE(r.status == PipelineStatus::kVerified);
+  const BimanualSystem& sys = *p.value().system;
+  double path_violation = 0, sample_violation = 0;
+  for (const VectorX& s : r.path)
+    path_violation = std::max(path_violation, query.orientation.violation(sys.leaderToolPose(s.head(sys.leaderDof())).linear()));
+  for (int k = 0; k < r.trajectory.size(); ++k) {
+    const VectorX s = r.trajectory.q.col(k);
+    sample_violation = std::max(sample_violation, query.orientation.violation(sys.leaderToolPose(s.head(sys.leaderDof())).linear()));
+  }
+  INFO("orientation violation: path " << path_violation << " rad, samples " << sample_violation << " rad");
+  // Exact at the path states (every planner state holds it); the spline between them leaves ~1e-4 rad.
+  CHECK(path_violation < 1e-6);
+  CHECK(sample_violation < 1e-3);
+}
