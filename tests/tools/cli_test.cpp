@@ -258,3 +258,24 @@ TEST_CASE("the demo query plans with the cartesian sampler and holds the tray le
   CHECK(path_violation < 1e-6);
   CHECK(sample_violation < 1e-3);
 }
+
+TEST_CASE("every query option is accepted with a valid value, and an unknown one lists them all") {
+  const std::string dir = tempDir("options");
+  const nlohmann::json options = {{"seed", 3},          {"time_limit", 2.5},  {"sampler", "joint"},  {"preimages", 8},
+                                  {"leader", "right"},  {"simplify", false},  {"tighten", true},     {"route_search", true},
+                                  {"cost", "arm_angle"}, {"clearance", 0.01}, {"control_rate", 500}};
+  nlohmann::json j = iiwaQueryJson();
+  j["options"] = options;
+  const auto q = parseQuery(writeQuery(dir, "all_options.json", j), robotsDir());
+  INFO((q.ok() ? std::string() : q.error().describe()));
+  REQUIRE(q.ok());
+  CHECK(q.value().seed == 3);
+  CHECK(q.value().control_rate == 500);
+  j["options"] = {{"frobnicate", 1}};
+  const auto bad = parseQuery(writeQuery(dir, "unknown_option.json", j), robotsDir());
+  REQUIRE_FALSE(bad.ok());
+  for (const auto& [name, value] : options.items()) {
+    INFO(name);
+    CHECK(bad.error().message.find(name) != std::string::npos);
+  }
+}

@@ -31,6 +31,8 @@ inline constexpr int kExitBadInput = 2;    ///< bad command line or input file
 /// memory; below the minimum the per-sample verification would leave long stretches unchecked.
 inline constexpr double kMinControlRate = 1.0;
 inline constexpr double kMaxControlRate = 100000.0;
+/// Largest clearance a query may ask for (m): more than any gap between a held object and the arms.
+inline constexpr double kMaxClearance = 0.05;
 
 /// A start or goal as written in a query: a configuration (left/right) or a leader tool pose in world.
 struct EndpointSpec {
@@ -59,6 +61,7 @@ struct Query {
   bool route_search = false;  ///< route search before simplification (joint sampler only)
   PathCost cost = PathCost::kCSpace;  ///< the length route search and shortcutting minimise
   double control_rate = kDefaultControlRate;  ///< Hz
+  std::optional<double> clearance;  ///< m kept by every configuration of the motion (default: the library's)
 };
 
 /// Resolves a file name of a query: "robots/<rest>" against `robots_dir`, other relative names against the
@@ -70,14 +73,17 @@ inline std::string resolveQueryPath(const JsonReader& reader, const std::string&
 
 namespace detail {
 
-/// Fails naming `path.key` when `obj` has a member whose key is not in `known`, with the known names and the
-/// nearest of them ("did you mean").
+/// Fails naming `field` (the unknown `key`) with the known names and the nearest of them ("did you mean").
+[[noreturn]] inline void failUnknown(const JsonReader& rd, const std::string& field, const std::string& key,
+                                     const std::vector<std::string>& known, const std::string& what) {
+  rd.fail(field, "", "unknown " + what + " (expected " + joinNames(known) + ")" + didYouMean(key, known));
+}
+
+/// Fails naming `path.key` when `obj` has a member whose key is not in `known`.
 inline void rejectUnknown(const JsonReader& rd, const nlohmann::json& obj, const std::vector<std::string>& known,
                           const std::string& path, const std::string& what) {
-  for (const auto& [k, v] : obj.items()) {
-    if (std::find(known.begin(), known.end(), k) != known.end()) continue;
-    rd.fail(path.empty() ? k : path + "." + k, "", "unknown " + what + " (expected " + joinNames(known) + ")" + didYouMean(k, known));
-  }
+  for (const auto& [k, v] : obj.items())
+    if (std::find(known.begin(), known.end(), k) == known.end()) failUnknown(rd, path.empty() ? k : path + "." + k, k, known, what);
 }
 
 inline EndpointSpec parseEndpoint(const JsonReader& rd, const nlohmann::json& q, const std::string& key) {
@@ -177,10 +183,6 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
     if (q.contains("options")) {
       const nlohmann::json& o = q.at("options");
       if (!o.is_object()) rd.fail("options", o.dump(), "must be an object");
-      detail::rejectUnknown(rd, o,
-                            {"seed", "time_limit", "sampler", "preimages", "leader", "simplify", "tighten", "route_search",
-                             "cost", "control_rate"},
-                            "options", "option");
       for (const auto& [k, v] : o.items()) {
         const std::string f = "options." + k;
         if (k == "seed") {
@@ -213,11 +215,22 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
           if (c == "c_space") out.cost = PathCost::kCSpace;
           else if (c == "arm_angle") out.cost = PathCost::kArmAngle;
           else rd.fail(f, c, "must be \"c_space\" or \"arm_angle\"");
+        } else if (k == "clearance") {
+          const double c = rd.number(o, k, "options");
+          if (!(c >= 0.0 && c <= kMaxClearance))
+            rd.fail(f, v.dump(), "must be a distance in m in [0, " + std::to_string(kMaxClearance) + "]");
+          out.clearance = c;
         } else if (k == "control_rate") {
           out.control_rate = rd.positive(o, k, "options");
           if (out.control_rate < kMinControlRate || out.control_rate > kMaxControlRate)
             rd.fail(f, v.dump(), "must be in [" + std::to_string(static_cast<int>(kMinControlRate)) + ", " +
                                      std::to_string(static_cast<int>(kMaxControlRate)) + "] Hz");
+        } else {
+          // Every option is a branch above; this list only names them in the message.
+          detail::failUnknown(rd, f, k,
+                              {"seed", "time_limit", "sampler", "preimages", "leader", "simplify", "tighten", "route_search",
+                               "cost", "clearance", "control_rate"},
+                              "option");
         }
       }
     }
@@ -288,6 +301,7 @@ inline PipelineSettings makeSettings(const Query& q) {
   s.route_search = q.route_search;
   s.cost = q.cost;
   s.control_rate = q.control_rate;
+  if (q.clearance) s.acceptance.clearance = *q.clearance;
   return s;
 }
 

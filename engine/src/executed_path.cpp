@@ -1,0 +1,147 @@
+#include "duet/engine/executed_path.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+namespace duet {
+
+namespace {
+// Re-solves the arm of `chart` in q (into `out`); the correction (rad, inf norm), or infinity on failure.
+double resolve(const BimanualSystem& sys, const BimanualSystem* swapped, const Eigen::Ref<const Eigen::VectorXd>& q,
+               ProjectionChart chart, SystemWorkspace& ws, VectorX& out) {
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  if (chart == ProjectionChart::kFollower) {
+    out.resize(nF);
+    if (sys.lift(q.head(nL), q.tail(nF), ws, out) != IkStatus::kSolved) return std::numeric_limits<double>::infinity();
+    return (out - q.tail(nF)).cwiseAbs().maxCoeff();
+  }
+  if (swapped == nullptr) return std::numeric_limits<double>::infinity();
+  out.resize(nL);
+  if (swapped->lift(q.tail(nF), q.head(nL), ws, out) != IkStatus::kSolved) return std::numeric_limits<double>::infinity();
+  return (out - q.head(nL)).cwiseAbs().maxCoeff();
+}
+
+void apply(const BimanualSystem& sys, ProjectionChart chart, const VectorX& part, Eigen::Ref<Eigen::VectorXd> q) {
+  if (chart == ProjectionChart::kFollower) q.tail(sys.followerDof()) = part;
+  else q.head(sys.leaderDof()) = part;
+}
+
+ProjectionChart otherChart(ProjectionChart c) {
+  return c == ProjectionChart::kFollower ? ProjectionChart::kLeader : ProjectionChart::kFollower;
+}
+}  // namespace
+
+bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
+                       SystemWorkspace& ws, ProjectionChart& chart, double max_shift, double singular_margin) {
+  if (singular_margin > 0.0 && swapped != nullptr) {
+    // The re-solved arm near its singular set, the other regular: drive the singular arm instead.
+    const int nL = sys.leaderDof(), nF = sys.followerDof();
+    const bool follower_singular = sys.followerWithinSingularMargin(q.tail(nF), singular_margin, ws);
+    const bool leader_singular = swapped->followerWithinSingularMargin(q.head(nL), singular_margin, ws);
+    if (chart == ProjectionChart::kFollower && follower_singular && !leader_singular) chart = ProjectionChart::kLeader;
+    else if (chart == ProjectionChart::kLeader && leader_singular && !follower_singular) chart = ProjectionChart::kFollower;
+  }
+  VectorX cur, alt;
+  const double move = resolve(sys, swapped, q, chart, ws, cur);
+  if (move <= kNegligibleCorrection || (swapped == nullptr && move <= max_shift)) {
+    apply(sys, chart, cur, q);
+    return true;
+  }
+  const ProjectionChart other = otherChart(chart);
+  const double move_other = swapped == nullptr ? std::numeric_limits<double>::infinity()
+                                               : resolve(sys, swapped, q, other, ws, alt);
+  const bool stay = move <= max_shift && !(move > kChartSwitchCorrection && move_other <= 0.1 * move);
+  if (stay) {
+    apply(sys, chart, cur, q);
+    return true;
+  }
+  if (!(move_other <= max_shift)) return false;
+  chart = other;
+  apply(sys, chart, alt, q);
+  return true;
+}
+
+ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSystem* swapped,
+                                     const Eigen::Ref<const Eigen::MatrixXd>& waypoints, double step,
+                                     SystemWorkspace& ws, PathSpline& out, double max_shift) {
+  ExecutedPathReport rep;
+  PathSpline planned;
+  const PathStatus ps = planned.build(waypoints);
+  if (ps != PathStatus::kOk) {
+    rep.message = std::string("path spline: ") + to_string(ps);
+    if (ps == PathStatus::kZeroLength) {
+      rep.ok = out.build(waypoints) == PathStatus::kZeroLength;
+      rep.samples = 1;
+    }
+    return rep;
+  }
+  if (!(step > 0.0) || !std::isfinite(step)) {
+    rep.message = "resampling step " + std::to_string(step) + " is not a finite value > 0";
+    return rep;
+  }
+  const int n = sys.dof();
+  const auto knots = planned.knots();
+  std::vector<double> params;
+  std::vector<char> at_knot;
+  for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
+    const int m = std::max(1, static_cast<int>(std::ceil((knots[k + 1] - knots[k]) / step)));
+    for (int i = 0; i < m; ++i) {
+      params.push_back(knots[k] + (knots[k + 1] - knots[k]) * i / m);
+      at_knot.push_back(i == 0);
+    }
+  }
+  params.push_back(knots.back());
+  at_knot.push_back(1);
+  Eigen::MatrixXd points(n, static_cast<Eigen::Index>(params.size()));
+  Eigen::VectorXd q(n), prev_move = Eigen::VectorXd::Zero(n);
+  const int last = static_cast<int>(params.size()) - 1;
+  Eigen::Index column = 0;  // the waypoint of the current knot (duplicates were dropped by the spline)
+  ProjectionChart chart = ProjectionChart::kFollower;
+  for (int i = 0; i <= last; ++i) {
+    const double s = params[static_cast<std::size_t>(i)];
+    if (at_knot[static_cast<std::size_t>(i)]) {
+      // The planner's states are on the manifold already: keep them bit for bit.
+      planned.position(s, q);
+      while (column + 1 < waypoints.cols() && (waypoints.col(column) - q).cwiseAbs().maxCoeff() > 1e-9) ++column;
+      if ((waypoints.col(column) - q).cwiseAbs().maxCoeff() <= 1e-9) q = waypoints.col(column);
+      points.col(i) = q;
+      prev_move.setZero();
+      rep.charts.push_back(chart);
+      ++rep.samples;
+      continue;
+    }
+    planned.position(s, q);
+    const Eigen::VectorXd before = q;
+    if (!projectOnManifold(sys, swapped, q, ws, chart, max_shift, kExecutedSingularMargin)) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "the executed path cannot be put on the constraint at s = %.6g of %.6g rad", s,
+                    planned.length());
+      rep.message = buf;
+      return rep;
+    }
+    const Eigen::VectorXd move = q - before;
+    rep.max_correction = std::max(rep.max_correction, move.cwiseAbs().maxCoeff());
+    if ((move - prev_move).cwiseAbs().maxCoeff() > max_shift) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "the executed path changes branch at s = %.6g of %.6g rad", s, planned.length());
+      rep.message = buf;
+      return rep;
+    }
+    prev_move = move;
+    if (chart == ProjectionChart::kLeader) ++rep.leader_resolved;
+    rep.charts.push_back(chart);
+    points.col(i) = q;
+    ++rep.samples;
+  }
+  const PathStatus st = out.build(points);
+  if (st != PathStatus::kOk) {
+    rep.message = std::string("executed path spline: ") + to_string(st);
+    return rep;
+  }
+  rep.ok = true;
+  return rep;
+}
+
+}  // namespace duet
