@@ -1021,6 +1021,8 @@ TEST_CASE("bench merge exits 2 naming the file and what is wrong for shard outpu
   }
   json other_limit = shardJson("1/2", 1);
   other_limit["time_limit_s"] = 20.0;
+  json other_clearance = shardJson("1/2", 1);
+  other_clearance["clearance_m"] = 0.01;
   json no_shard = shardJson("1/2", 1);
   no_shard.erase("shard");
   json bad_query = shardJson("1/2", 1);
@@ -1043,6 +1045,8 @@ TEST_CASE("bench merge exits 2 naming the file and what is wrong for shard outpu
       {{s0, s0, s1, "--json", out}, {s0 + ": shard: '0/2' is also given by " + s0}},
       {{s0, three, "--json", out}, {three + ": shard: '1/3' is not a shard of the same run as " + s0}},
       {{s0, writeJson("merge_limit.json", other_limit), "--json", out}, {"merge_limit.json: time_limit_s: differs from " + s0}},
+      {{s0, writeJson("merge_clearance.json", other_clearance), "--json", out},
+       {"merge_clearance.json: clearance_m: differs from " + s0, "(value '0.01' there 'null')"}},
       {{s0, writeJson("merge_no_shard.json", no_shard), "--json", out}, {"merge_no_shard.json: shard: missing field"}},
       {{s0, writeJson("merge_bad_query.json", bad_query), "--json", out},
        {"merge_bad_query.json: cells[0].runs[0].query: expected an integer >= 0", "'\"one\"'"}},

@@ -297,7 +297,8 @@ TEST_CASE("bench merge of the shards gives the unsharded run's JSON results and 
   const nlohmann::json shard0 = readJson(s0 + "/r.json"), shard1 = readJson(s1 + "/r.json");
   CHECK(b.at("shard") == "0/1");
   CHECK(b.at("merged_from") == nlohmann::json::array({"0/2", "1/2"}));
-  for (const char* key : {"benchmark", "quick", "time_limit_s", "from_poses", "simplify", "route_search", "deterministic", "shard"})
+  for (const char* key : {"benchmark", "quick", "time_limit_s", "from_poses", "simplify", "route_search", "deterministic",
+                          "preimages", "clearance_m", "shard"})
     CHECK(a.at(key) == b.at(key));
   REQUIRE(a.at("cells").size() == 2);
   REQUIRE(b.at("cells").size() == 2);

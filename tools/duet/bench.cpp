@@ -709,7 +709,8 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
   nlohmann::json result = {{"benchmark", "platforms"}, {"machine", machine}, {"quick", opt.quick},
                            {"time_limit_s", opt.time_limit}, {"from_poses", opt.from_poses},
                            {"simplify", !opt.no_simplify}, {"route_search", opt.route_search},
-                           {"deterministic", opt.deterministic},
+                           {"deterministic", opt.deterministic}, {"preimages", opt.preimages},
+                           {"clearance_m", opt.clearance >= 0.0 ? nlohmann::json(opt.clearance) : nlohmann::json(nullptr)},
                            {"shard", std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count)},
                            {"cells", std::move(out_cells)}};
   summarizePlatforms(result);
@@ -741,7 +742,8 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
          << "Starting at " << when << "\n"
          << "<<<|\nduet bench platforms: " << cell.platform << " / scene " << cell.scene_kind << " / constraint "
          << cell.constraint << "; queries " << file << "; " << (opt.from_poses ? "from poses" : "from configurations")
-         << ", " << opt.preimages << " preimages, simplification " << (opt.no_simplify ? "off" : "on") << "; shard "
+         << ", " << opt.preimages << " preimages, simplification " << (opt.no_simplify ? "off" : "on")
+         << (opt.clearance >= 0.0 ? ", clearance " + std::to_string(opt.clearance) + " m" : std::string()) << "; shard "
          << opt.shard_index << "/" << opt.shard_count << "\n|>>>\n"
          << "<<<|\n" << machine << "\n|>>>\n"
          << "1 is the random seed\n"
