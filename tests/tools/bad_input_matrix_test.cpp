@@ -653,6 +653,18 @@ TEST_CASE("duet plan exits 1 with no valid goal preimage naming the pose for an 
   CHECK(r.code == 1);
   CHECK_THAT(r.out, Catch::Contains("planning failed (no valid goal preimage: goal: the leader (left arm) cannot reach "
                                     "the pose at xyz (5, 0, 0.3))"));
+  // stderr names the query field that holds the pose, and its value.
+  CHECK_THAT(r.err, Catch::Contains("goal_unreachable.json: goal.pose: no valid goal preimage: the leader (left arm) "
+                                    "cannot reach the pose at xyz (5, 0, 0.3)"));
+  CHECK_THAT(r.err, Catch::Contains("(value '{\"xyz\": [5, 0, 0.3], \"rpy\": [3.14159, 0, 0]}')"));
+  // The same for the start.
+  q = ur5Query();
+  q["start"] = {{"pose", {{"xyz", {0.0, -4.0, 0.3}}, {"rpy", {3.14159, 0, 0}}}}};
+  const CliRun s = plan(writeJson("start_unreachable.json", q));
+  INFO(s.out << s.err);
+  CHECK(s.code == 1);
+  CHECK_THAT(s.err, Catch::Contains("start_unreachable.json: start.pose: no valid start preimage: "));
+  CHECK_THAT(s.err, Catch::Contains("xyz (0, -4, 0.3)"));
 }
 
 TEST_CASE("duet plan exits 1 with the rejection counts for a goal pose whose every preimage collides",
@@ -863,5 +875,199 @@ TEST_CASE("a NaN explicit relative transform is a load error and a NaN accelerat
     VectorX a = VectorX::Constant(6, 1.0);
     a[2] = bad;
     CHECK_THROWS_AS(m.setAccelerationLimits(a), std::invalid_argument);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The command line and the other subcommands
+// ---------------------------------------------------------------------------------------------------------------
+
+TEST_CASE("duet plan suggests the nearest known name for a mistyped query, pose, orientation or setup field",
+          "[tools][bad_input]") {
+  struct Case {
+    const char* pointer;
+    json value;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {"/scnee", "x", {"scnee: unknown field (expected setup, scene,", "did you mean 'scene'?"}},
+      {"/options/time_limt", 3, {"options.time_limt: unknown option (expected seed, time_limit,", "did you mean 'time_limit'?"}},
+      {"/options/control_rat", 500, {"options.control_rat", "did you mean 'control_rate'?"}},
+      {"/goal", {{"pose", {{"xzy", {0.5, 0.1, 0.4}}}}}, {"goal.pose.xzy: unknown pose field (expected xyz, rpy)", "did you mean 'xyz'?"}},
+      {"/start/lfet", {0, 0, 0, 0, 0, 0}, {"start.lfet: unknown endpoint field (expected left, right or pose)", "did you mean 'left'?"}},
+      {"/orientation", {{"rpy", {3.14159, 0, 0}}, {"free_yw", true}},
+       {"orientation.free_yw: unknown orientation field (expected rpy or free_yaw)", "did you mean 'free_yaw'?"}},
+      {"/constraint", {{"xyz", {0, 0.4, 0}}, {"rp", {0, 0, 0}}}, {"constraint.rp: unknown constraint field", "did you mean 'rpy'?"}},
+      // Nothing near: the known names but no guess.
+      {"/frobnicate", 1, {"frobnicate: unknown field (expected setup, scene, constraint, start, goal, orientation, options or "
+                          "description)"}},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    json q = ur5Query();
+    q[json::json_pointer(c.pointer)] = c.value;
+    if (std::string(c.pointer) == "/orientation") q["options"]["sampler"] = "cartesian";
+    const std::string file = writeJson("typo_" + std::to_string(k++) + ".json", q);
+    INFO(c.pointer << " = " << c.value.dump());
+    std::vector<std::string> needles = c.needles;
+    needles.push_back(file);
+    const CliRun r = plan(file);
+    expectBadInput(r, needles);
+    if (std::string(c.pointer) == "/frobnicate") CHECK_THAT(r.err, !Catch::Contains("did you mean"));
+  }
+  // A setup with a mistyped arm.
+  json setup = ur5Setup();
+  setup["arms"]["rigth"] = setup["arms"]["right"];
+  const std::string file = queryWithSetup("typo_arm", setup);
+  expectBadInput(plan(file), {"typo_arm_setup.json", "arms.rigth: unknown arm (expected left and right)", "did you mean 'right'?"});
+}
+
+TEST_CASE("duet names the subcommands and the nearest one for a mistyped or missing subcommand", "[tools][bad_input]") {
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {{"plna", "q.json"}, {"'plna' is not a subcommand of duet (its subcommands are plan, demo, bench and gen-queries)",
+                            "did you mean 'plan'?"}},
+      {{"bench", "platfroms", "--quick"},
+       {"'platfroms' is not a subcommand of duet bench (its subcommands are iiwa-shelves, platforms and merge)",
+        "did you mean 'platforms'?"}},
+      {{"gen-querys"}, {"did you mean 'gen-queries'?"}},
+      {{"xyzzy"}, {"'xyzzy' is not a subcommand of duet"}},
+      {{}, {"duet needs a subcommand: plan, demo, bench or gen-queries"}},
+      {{"bench"}, {"duet bench needs a subcommand: iiwa-shelves, platforms or merge"}},
+  };
+  for (const Case& c : cases) {
+    const CliRun r = runDuet(c.args);
+    INFO("args: " << (c.args.empty() ? std::string() : c.args[0]) << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    for (const auto& n : c.needles) CHECK_THAT(r.err, Catch::Contains(n));
+    if (c.args.size() == 1 && c.args[0] == "xyzzy") CHECK_THAT(r.err, !Catch::Contains("did you mean"));
+  }
+  // A correct subcommand still parses (its own missing argument is CLI11's error).
+  const CliRun help = runDuet({"bench", "--help"});
+  CHECK(help.code == 0);
+  CHECK_THAT(help.out, Catch::Contains("merge"));
+}
+
+TEST_CASE("bench platforms exits 2 naming the filter when an --only filter matches no cell", "[tools][bad_input]") {
+  const std::string queries = test::robotsPath("queries/platforms.json");
+  struct Case {
+    std::string only;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {"ur6", {"--only: 'ur6' matches no cell of " + queries, "platforms kinova_gen3 and ur5", "did you mean 'ur5'?"}},
+      {"ur5,gen4", {"--only: 'gen4' matches no cell", "did you mean 'gen3'?"}},
+      {"sprase/T1", {"--only: 'sprase/T1' matches no cell"}},
+      {",", {"--only: no cell filter in ','"}},
+  };
+  for (const Case& c : cases) {
+    const fs::path json_out = scratch() / "only.json";
+    fs::remove(json_out);
+    const CliRun r = runDuet({"bench", "platforms", "--quick", "--only", c.only, "--json", json_out.string()});
+    INFO("--only " << c.only << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    for (const auto& n : c.needles) CHECK_THAT(r.err, Catch::Contains(n));
+    CHECK_FALSE(fs::exists(json_out));  // refused before running anything
+  }
+}
+
+TEST_CASE("duet plan blames the control rate, not the limits, when only the rate makes a trajectory too long to sample",
+          "[tools][bad_input]") {
+  // Slow arms (0.05 rad/s^2): a trajectory of tens of seconds, tens of thousands of samples at 1 kHz, millions at
+  // 100 kHz (above the 600 000-sample cap).
+  json setup = ur5Setup();
+  for (const char* a : {"left", "right"}) setup["arms"][a]["acceleration_limits"] = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05};
+  json q = ur5Query();
+  const json rec = platformQuery("dual_ur5", "ur5_sparse", "T1");
+  q["start"] = {{"pose", rec.at("start").at("leader_tool")}};
+  q["goal"] = {{"pose", rec.at("goal").at("leader_tool")}};
+  q["setup"] = writeJson("slow_arms_setup.json", setup);
+  q["options"]["time_limit"] = 5.0 * test::kTimeScale;
+  q["options"]["simplify"] = false;  // a path independent of the load
+  q["options"]["control_rate"] = 100000;
+  const std::string file = writeJson("fast_rate_query.json", q);
+  const CliRun r = plan(file);
+  INFO(r.out << r.err);
+  CHECK(r.code == 1);
+  CHECK_THAT(r.out, Catch::Contains("retiming failed (the retimed trajectory lasts "));
+  CHECK_THAT(r.out, Catch::Contains("samples at 100000 Hz exceed max_samples = 600000; the control rate is too high for "
+                                    "a trajectory this long: at most "));
+  CHECK_THAT(r.out, !Catch::Contains("check the velocity and acceleration limits"));
+  CHECK_THAT(r.err, Catch::Contains(file + ": options.control_rate: "));
+  CHECK_THAT(r.err, Catch::Contains("(value '100000')"));
+}
+
+TEST_CASE("bench merge exits 2 naming the file and what is wrong for shard outputs that do not make one run",
+          "[tools][bad_input]") {
+  auto shardJson = [](const std::string& shard, int query) {
+    return json{{"benchmark", "platforms"}, {"shard", shard}, {"time_limit_s", 10.0}, {"quick", true},
+                {"cells", {{{"platform", "ur5"}, {"scene", "none"}, {"constraint", "T1"}, {"collect_time_s", 1.0},
+                            {"runs", {{{"query", query}, {"outcome", "verified"}, {"status", "verified"},
+                                       {"t_plan_s", 0.1}, {"t_pipe_s", 0.2}, {"length", 3.0}}}}}}}};
+  };
+  const std::string s0 = writeJson("merge_s0.json", shardJson("0/2", 0));
+  const std::string s1 = writeJson("merge_s1.json", shardJson("1/2", 1));
+  const std::string out = (scratch() / "merge_out.json").string();
+  {  // The well-formed pair merges.
+    const CliRun r = runDuet({"bench", "merge", s0, s1, "--json", out});
+    INFO(r.err);
+    CHECK(r.code == 0);
+    const json m = readJson(out);
+    CHECK(m.at("cells").at(0).at("n") == 2);
+    CHECK(m.at("cells").at(0).at("collect_time_s") == 2.0);
+  }
+  json other_limit = shardJson("1/2", 1);
+  other_limit["time_limit_s"] = 20.0;
+  json other_clearance = shardJson("1/2", 1);
+  other_clearance["clearance_m"] = 0.01;
+  json no_shard = shardJson("1/2", 1);
+  no_shard.erase("shard");
+  json bad_query = shardJson("1/2", 1);
+  bad_query["cells"][0]["runs"][0]["query"] = "one";
+  json verified_without_length = shardJson("1/2", 1);
+  verified_without_length["cells"][0]["runs"][0]["length"] = nullptr;
+  json other_cell = shardJson("1/2", 1);
+  other_cell["cells"][0]["constraint"] = "T2";
+  const std::string three = writeJson("merge_s1_of_3.json", shardJson("1/3", 1));
+  const std::string dup = writeJson("merge_dup_query.json", shardJson("1/2", 0));
+  const std::string log_dir = (scratch() / "merge_logs").string();
+  fs::create_directories(log_dir);
+  const std::string truncated = writeText("merge_logs/cell.log", "duet version 0.1.0\nExperiment cell\nRunning on h\n");
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {{s0, "--json", out}, {"JSON results: shard 1/2 missing"}},
+      {{s0, s0, s1, "--json", out}, {s0 + ": shard: '0/2' is also given by " + s0}},
+      {{s0, three, "--json", out}, {three + ": shard: '1/3' is not a shard of the same run as " + s0}},
+      {{s0, writeJson("merge_limit.json", other_limit), "--json", out}, {"merge_limit.json: time_limit_s: differs from " + s0}},
+      {{s0, writeJson("merge_clearance.json", other_clearance), "--json", out},
+       {"merge_clearance.json: clearance_m: differs from " + s0, "(value '0.01' there 'null')"}},
+      {{s0, writeJson("merge_no_shard.json", no_shard), "--json", out}, {"merge_no_shard.json: shard: missing field"}},
+      {{s0, writeJson("merge_bad_query.json", bad_query), "--json", out},
+       {"merge_bad_query.json: cells[0].runs[0].query: expected an integer >= 0", "'\"one\"'"}},
+      {{s0, writeJson("merge_null_length.json", verified_without_length), "--json", out},
+       {"merge_null_length.json: cells[0].runs[0].length: a verified run needs a number"}},
+      {{s0, writeJson("merge_other_cell.json", other_cell), "--json", out}, {"no cell ur5/none/T1"}},
+      {{s0, dup, "--json", out}, {dup + ": cell ur5/none/T1, duet: query 0 is also in " + s0}},
+      {{writeText("merge_array.json", "[1, 2]"), "--json", out}, {"merge_array.json", "expected the JSON results of duet bench platforms"}},
+      {{writeText("merge_not_json.json", "{"), "--json", out}, {"merge_not_json.json", "invalid JSON"}},
+      {{s0, s1}, {"nothing to write: give --json F and/or --ompl-log DIR"}},
+      {{s0, s1, "--ompl-log", log_dir + "_out"}, {s0 + ": JSON results among the inputs but no --json output"}},
+      {{(scratch() / "no_such_shard.json").string(), "--json", out}, {"no_such_shard.json: no such file or directory"}},
+      {{log_dir, "--ompl-log", log_dir + "_out"}, {"cell.log:3: the log ends where"}},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"bench", "merge"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const CliRun r = runDuet(args);
+    INFO("inputs: " << c.args.front() << "\nstderr: " << r.err);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("duet: bench merge: "));
+    for (const auto& n : c.needles) CHECK_THAT(r.err, Catch::Contains(n));
   }
 }

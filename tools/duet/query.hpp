@@ -2,18 +2,23 @@
 /// The query files of the duet program (format in docs/cli.md) and the `duet plan` logic, header-only so that
 /// tests/tools can include it. Not a hot path. Thread-safety: parseQuery/makeProblem are reentrant; a loaded
 /// Problem is shared as const, one Pipeline per thread.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "duet/engine/export.hpp"
 #include "duet/engine/pipeline.hpp"
 #include "duet/engine/problem.hpp"
 #include "duet/kinematics/json_reader.hpp"
+#include "duet/kinematics/lie.hpp"
+#include "duet/kinematics/names.hpp"
 
 namespace duet::cli {
 
@@ -68,11 +73,25 @@ inline std::string resolveQueryPath(const JsonReader& reader, const std::string&
 
 namespace detail {
 
+/// Fails naming `field` (the unknown `key`) with the known names and the nearest of them ("did you mean").
+[[noreturn]] inline void failUnknown(const JsonReader& rd, const std::string& field, const std::string& key,
+                                     const std::vector<std::string>& known, const std::string& what) {
+  rd.fail(field, "", "unknown " + what + " (expected " + joinNames(known) + ")" + didYouMean(key, known));
+}
+
+/// Fails naming `path.key` when `obj` has a member whose key is not in `known`.
+inline void rejectUnknown(const JsonReader& rd, const nlohmann::json& obj, const std::vector<std::string>& known,
+                          const std::string& path, const std::string& what) {
+  for (const auto& [k, v] : obj.items())
+    if (std::find(known.begin(), known.end(), k) == known.end()) failUnknown(rd, path.empty() ? k : path + "." + k, k, known, what);
+}
+
 inline EndpointSpec parseEndpoint(const JsonReader& rd, const nlohmann::json& q, const std::string& key) {
   EndpointSpec e;
   e.field = key;
   const nlohmann::json& j = rd.require(q, key, "");
   if (!j.is_object()) rd.fail(key, j.dump(), "must be an object {\"left\": [..], \"right\": [..]} or {\"pose\": {..}}");
+  rejectUnknown(rd, j, {"left", "right", "pose"}, key, "endpoint field");
   if (j.contains("pose")) {
     e.is_pose = true;
     e.X_WT = rd.pose(j, "pose", key);
@@ -91,6 +110,34 @@ inline bool boolean(const JsonReader& rd, const nlohmann::json& obj, const std::
   return v.get<bool>();
 }
 
+/// "goal.pose: no valid goal preimage: <why> (value '{"xyz": [..], "rpy": [..]}')" for a pose endpoint whose
+/// preimages all failed; `why` is the planner's message (its "goal: " prefix dropped: the field says it).
+inline std::string unreachableMessage(const EndpointSpec& e, std::string why) {
+  if (why.rfind(e.field + ": ", 0) == 0) why = why.substr(e.field.size() + 2);
+  const Eigen::Vector3d p = e.X_WT.translation(), rpy = rotationToRpy(e.X_WT.linear());
+  char value[160];
+  std::snprintf(value, sizeof value, "{\"xyz\": [%.6g, %.6g, %.6g], \"rpy\": [%.6g, %.6g, %.6g]}", p.x() + 0.0, p.y() + 0.0, p.z() + 0.0, rpy.x() + 0.0,
+                rpy.y() + 0.0, rpy.z() + 0.0);  // + 0.0: no "-0"
+  return e.field + ".pose: no valid " + e.field + " preimage: " + why + " (value '" + value + "')";
+}
+
+/// The pipeline refuses a trajectory with more samples than PipelineSettings::max_samples and blames the
+/// velocity and acceleration limits (a trajectory of hours). When the same trajectory would fit at the default
+/// rate, the query's control rate is what cannot be met: returns the message that says so, else "".
+inline std::string rateMessage(const PipelineSettings& s, const PipelineResult& r) {
+  if (r.status != PipelineStatus::kRetimingFailed || r.trajectory.size() > 0 || !(r.duration > 0.0)) return "";
+  auto samples = [&](double rate) { return std::ceil(r.duration * rate - 1e-9) + 1.0; };
+  const double cap = s.max_samples;
+  if (!(samples(s.control_rate) > cap) || samples(kDefaultControlRate) > cap || s.control_rate <= kDefaultControlRate) return "";
+  std::ostringstream os;
+  os << "the retimed trajectory lasts " << r.duration << " s: " << static_cast<long long>(samples(s.control_rate))
+     << " samples at " << s.control_rate << " Hz exceed max_samples = " << s.max_samples
+     << "; the control rate is too high for a trajectory this long: at most "
+     << static_cast<long long>((cap - 1.0) / r.duration) << " Hz fits (at " << kDefaultControlRate << " Hz it has "
+     << static_cast<long long>(samples(kDefaultControlRate)) << " samples)";
+  return os.str();
+}
+
 }  // namespace detail
 
 /// Parses a query file. Errors (LoadError) name the file, the field and the value.
@@ -103,12 +150,8 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
   out.file = path;
   try {
     if (!q.is_object()) rd.fail("", q.dump().substr(0, 40), "a query must be a JSON object");
-    for (const auto& [k, v] : q.items()) {
-      static const char* kKnown[] = {"setup", "scene", "constraint", "start", "goal", "orientation", "options", "description"};
-      bool known = false;
-      for (const char* n : kKnown) known = known || k == n;
-      if (!known) rd.fail(k, "", "unknown field");
-    }
+    detail::rejectUnknown(rd, q, {"setup", "scene", "constraint", "start", "goal", "orientation", "options", "description"},
+                          "", "field");
     out.setup_file = resolveQueryPath(rd, rd.string(q, "setup", ""), robots_dir);
     if (q.contains("scene") && !q.at("scene").is_null()) {
       const std::string s = rd.string(q, "scene", "");
@@ -119,6 +162,7 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
       if (c.is_string()) {
         out.constraint = c.get<std::string>();
       } else if (c.is_object()) {
+        detail::rejectUnknown(rd, c, {"xyz", "rpy"}, "constraint", "constraint field");
         out.explicit_X_LR = rd.inlinePose(c, "constraint");
         out.constraint = "explicit";
       } else {
@@ -130,6 +174,7 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
     if (q.contains("orientation")) {
       const nlohmann::json& o = q.at("orientation");
       if (!o.is_object()) rd.fail("orientation", o.dump(), "must be {\"rpy\": [..], \"free_yaw\": bool}");
+      detail::rejectUnknown(rd, o, {"rpy", "free_yaw"}, "orientation", "orientation field");
       out.orientation.enabled = true;
       out.orientation.R_WT = rd.inlinePose(o, "orientation").linear();
       if (o.contains("free_yaw")) out.orientation.free_yaw = detail::boolean(rd, o, "free_yaw", "orientation");
@@ -181,7 +226,11 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
             rd.fail(f, v.dump(), "must be in [" + std::to_string(static_cast<int>(kMinControlRate)) + ", " +
                                      std::to_string(static_cast<int>(kMaxControlRate)) + "] Hz");
         } else {
-          rd.fail(f, "", "unknown option");
+          // Every option is a branch above; this list only names them in the message.
+          detail::failUnknown(rd, f, k,
+                              {"seed", "time_limit", "sampler", "preimages", "leader", "simplify", "tighten", "route_search",
+                               "cost", "clearance", "control_rate"},
+                              "option");
         }
       }
     }
@@ -319,8 +368,9 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
   }
   const Query& query = q.value();
   const Problem& problem = p.value();
-  Pipeline pipe(problem, makeSettings(query));
-  const PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
+  const PipelineSettings settings = makeSettings(query);
+  Pipeline pipe(problem, settings);
+  PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
   // A start or goal that is not a valid state, or settings and endpoints that contradict each other, are bad
   // input: checked before any search, so retrying cannot help (docs/errors.md).
   const PlanStatus ps = r.plan.status;
@@ -328,6 +378,15 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
       (ps == PlanStatus::kInvalidInput || ps == PlanStatus::kInvalidStart || ps == PlanStatus::kInvalidGoal)) {
     err << "duet: bad query: " << query_file << ": " << r.plan.message << " (" << to_string(ps) << ")\n";
     return kExitBadInput;
+  }
+  // A pose without a valid preimage (out of reach, or every preimage invalid): the query field that holds it.
+  if (r.status == PipelineStatus::kPlanningFailed && (ps == PlanStatus::kNoStartPreimage || ps == PlanStatus::kNoGoalPreimage)) {
+    const EndpointSpec& e = ps == PlanStatus::kNoStartPreimage ? query.start : query.goal;
+    if (e.is_pose) err << "duet: " << query_file << ": " << detail::unreachableMessage(e, r.plan.message) << "\n";
+  }
+  if (const std::string m = detail::rateMessage(settings, r); !m.empty()) {
+    r.message = m;
+    err << "duet: " << query_file << ": options.control_rate: " << m << " (value '" << query.control_rate << "')\n";
   }
   const ExportInfo info = makeInfo(query, problem);
   out << "query:         " << query_file << " (" << info.setup << ", " << (info.scene.empty() ? "no scene" : info.scene)
