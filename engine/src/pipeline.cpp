@@ -5,8 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <cstdio>
-#include <cstdlib>
 
 #include "duet/engine/path_tightening.hpp"
 
@@ -335,7 +333,6 @@ void Pipeline::retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResu
                         r.max_velocity_ratio < kLargestTimingExcess && r.max_acceleration_ratio < kLargestTimingExcess;
        ++attempt) {
     const double margin = attempt == 0 ? 0.999 : attempt == 1 ? 0.99 : 0.95;
-    if (std::getenv("DUET_DEBUG_SLOW")) fprintf(stderr, "slowdown %d: v %.6f a %.6f: %s\n", attempt, r.max_velocity_ratio, r.max_acceleration_ratio, r.message.c_str());
     // An acceleration excess can come from the path's curvature at full speed (q'' sdot^2), which only a lower
     // speed reduces: the velocity limits are scaled by the square root of the acceleration factor too.
     double velocity = 1.0;
