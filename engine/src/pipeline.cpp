@@ -25,9 +25,10 @@ const char* to_string(PipelineStatus s) {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-// Distance (m) beyond the acceptance's clearance that the fine states of a kept step must keep: what a body
-// point moves in half a 1 kHz sample at speed, with room for the spline's deviation from the states.
-constexpr double kRefineMotionAllowance = 0.0005;
+// Distance (m) beyond the acceptance's clearance that the fine states of a kept step must keep, against the
+// half of a body point's motion per 1 kHz sample that the acceptance adds near obstacles (up to ~0.5 mm at full
+// speed, less on the slow taut stretches): 0.5 mm cost 10 % length on middle->bottom in repairs, 0.3 mm none.
+constexpr double kRefineMotionAllowance = 0.0003;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 
@@ -144,6 +145,7 @@ PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) 
     rs.cost = settings_.cost;
     const CheckWorld w = checkWorld(r.route_padded);
     r.route = searchRoute(*w.sys, w.swapped, path, rs, w.ws, rng_);
+    if (r.route.status == RouteSearchStatus::kTimeLimit) noteCap("route search");
   }
   r.times.route = since(t);
   t = Clock::now();

@@ -250,10 +250,14 @@ TEST_CASE("the same query and seed give bitwise the same trajectory on an idle a
   const Problem iiwa = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
   PipelineSettings s;
   s.planner.seed = 4;
+  const bool route = GENERATE(false, true);  // route search's budget is its edge checks, not its wall time
+  s.route_search = route;
+  s.cost = PathCost::kArmAngle;
   auto run = [&] {
     Pipeline pipe(iiwa, s);
-    return pipe.run(keyConfiguration(iiwa, "top"), keyConfiguration(iiwa, "middle"));
+    return pipe.run(keyConfiguration(iiwa, route ? "middle" : "top"), keyConfiguration(iiwa, route ? "bottom" : "middle"));
   };
+  INFO("route search " << route);
   const PipelineResult idle = run();
   REQUIRE(idle.status == PipelineStatus::kVerified);
   REQUIRE(idle.capped.empty());
@@ -268,6 +272,7 @@ TEST_CASE("the same query and seed give bitwise the same trajectory on an idle a
   stop = true;
   for (auto& t : load) t.join();
   REQUIRE(loaded.status == PipelineStatus::kVerified);
+  REQUIRE(loaded.capped.empty());
   REQUIRE(loaded.trajectory.q.cols() == idle.trajectory.q.cols());
   REQUIRE(loaded.trajectory.q == idle.trajectory.q);
   REQUIRE(loaded.trajectory.qd == idle.trajectory.qd);

@@ -77,8 +77,9 @@ struct RouteSearchSettings {
   /// set `growth` times larger (at most the input path's length), up to `rounds` rounds in all.
   int rounds = 3;
   double growth = 1.6;
-  /// Wall-time budget (s). <= 0 (or NaN) returns the path unchanged.
-  double time_limit = 1.0;
+  /// Wall-time cap (s): an outer limit only, the edge checks below are the budget (on a loaded machine a 1 s
+  /// budget bound and the same seed gave different routes). <= 0 (or NaN) returns the path unchanged.
+  double time_limit = 10.0;
   /// Edge checks allowed (each one an interpolateDual walk): a machine-independent effort cap.
   int max_edge_checks = 10000;
   /// The input path joins the roadmap as a state every this much cost (rad), joined by the stored stretches of
