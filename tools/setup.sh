@@ -9,7 +9,7 @@ shift || true
 pkgs=(build-essential cmake pkg-config libeigen3-dev libfcl-dev libccd-dev liburdfdom-dev
       liburdfdom-headers-dev catch2 libbenchmark-dev nlohmann-json3-dev libcli11-dev libqhull-dev
       chromium fonts-dejavu-core clang libclang-rt-14-dev
-      liborocos-kdl-dev libkdl-parser-dev python3)
+      liborocos-kdl-dev libkdl-parser-dev python3 libbenchmark-tools python3-scipy python3-numpy)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
