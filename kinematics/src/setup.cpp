@@ -19,6 +19,39 @@ const NamedTransform* BimanualSetup::transform(const std::string& transform_name
 
 namespace {
 
+/// The arm's `controller_joint_names` (optional): an object URDF joint name -> controller joint name. Keys must
+/// be movable joints of the arm's chain, values non-empty strings, and the resulting names distinct.
+std::vector<std::string> readControllerNames(const JsonReader& r, const nlohmann::json& a, const std::string& path,
+                                             const RobotModel& m) {
+  std::vector<std::string> urdf_names;
+  for (const JointInfo& joint : m.joints()) urdf_names.push_back(joint.name);
+  std::vector<std::string> names = urdf_names;
+  if (!a.contains("controller_joint_names")) return names;
+  const std::string field = path + ".controller_joint_names";
+  const auto& map = a.at("controller_joint_names");
+  if (!map.is_object())
+    r.fail(field, map.dump(), "expected an object mapping URDF joint names to controller joint names");
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    const std::string key_field = field + "." + it.key();
+    std::size_t k = 0;
+    while (k < urdf_names.size() && urdf_names[k] != it.key()) ++k;
+    if (k == urdf_names.size())
+      r.fail(key_field, it.key(),
+             "not a movable joint of the arm's chain (its joints are " + joinNames(urdf_names, " and ") + ")" +
+                 didYouMean(it.key(), urdf_names));
+    if (!it.value().is_string()) r.fail(key_field, it.value().dump(), "expected a string (the controller's joint name)");
+    const std::string name = it.value().get<std::string>();
+    if (name.empty()) r.fail(key_field, name, "must not be empty");
+    names[k] = name;
+  }
+  for (std::size_t i = 0; i < names.size(); ++i)
+    for (std::size_t k = 0; k < i; ++k)
+      if (names[i] == names[k])
+        r.fail(field, names[i],
+               "two joints would have the same controller name: " + urdf_names[k] + " and " + urdf_names[i]);
+  return names;
+}
+
 ArmSetup readArm(const JsonReader& r, const nlohmann::json& arms, const std::string& arm_name) {
   const std::string path = "arms." + arm_name;
   const auto& a = r.require(arms, arm_name, "arms");
@@ -42,6 +75,7 @@ ArmSetup readArm(const JsonReader& r, const nlohmann::json& arms, const std::str
     if (!(acc[i] > 0.0))
       r.fail(path + ".acceleration_limits[" + std::to_string(i) + "]", std::to_string(acc[i]), "must be > 0");
   m.setAccelerationLimits(acc);
+  arm.controller_joint_names = readControllerNames(r, a, path, m);
   if (a.contains("gripper")) {
     const auto& g = a.at("gripper");
     if (!g.is_array()) r.fail(path + ".gripper", g.dump(), "expected an array of shapes");

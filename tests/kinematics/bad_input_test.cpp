@@ -164,3 +164,49 @@ TEST_CASE("a setup file that is not JSON is reported") {
   REQUIRE_FALSE(s.ok());
   CHECK_THAT(s.error().message, Catch::Contains("invalid JSON"));
 }
+
+TEST_CASE("a setup's controller joint names map URDF joints, keep the URDF names elsewhere and must be distinct") {
+  // Without a map: the URDF names, in chain order.
+  auto plain = loadBimanualSetup(writeTemp("names_none.json", minimalSetup().dump()));
+  REQUIRE(plain.ok());
+  const std::vector<std::string> urdf = {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                                         "wrist_1_joint",      "wrist_2_joint",       "wrist_3_joint"};
+  CHECK(plain.value().arm(Arm::kLeft).controller_joint_names == urdf);
+  // A partial map on one arm: mapped joints renamed, others kept, the other arm untouched.
+  auto j = minimalSetup();
+  j["arms"]["right"]["controller_joint_names"] = {{"elbow_joint", "r_elbow"}, {"shoulder_pan_joint", "r_pan"}};
+  auto mapped = loadBimanualSetup(writeTemp("names_partial.json", j.dump()));
+  if (!mapped.ok()) FAIL(mapped.error().describe());
+  const auto& names = mapped.value().arm(Arm::kRight).controller_joint_names;
+  REQUIRE(names.size() == 6);
+  CHECK(names[0] == "r_pan");
+  CHECK(names[1] == "shoulder_lift_joint");
+  CHECK(names[2] == "r_elbow");
+  CHECK(mapped.value().arm(Arm::kLeft).controller_joint_names == urdf);
+  // Two joints swapped by the map are distinct: fine.
+  j["arms"]["right"]["controller_joint_names"] = {{"elbow_joint", "wrist_1_joint"}, {"wrist_1_joint", "elbow_joint"}};
+  CHECK(loadBimanualSetup(writeTemp("names_swap.json", j.dump())).ok());
+  // Errors name the file, the field and the value.
+  j["arms"]["right"]["controller_joint_names"] = {{"elbow_jiont", "x"}};
+  LoadError e = setupError(j, "names_unknown.json");
+  CHECK(e.field == "arms.right.controller_joint_names.elbow_jiont");
+  CHECK(e.value == "elbow_jiont");
+  CHECK_THAT(e.message, Catch::Contains("did you mean 'elbow_joint'?"));
+  CHECK_THAT(e.file, Catch::EndsWith("names_unknown.json"));
+  j["arms"]["right"]["controller_joint_names"] = {{"elbow_joint", "x"}, {"wrist_2_joint", "x"}};
+  e = setupError(j, "names_dup.json");
+  CHECK(e.field == "arms.right.controller_joint_names");
+  CHECK(e.value == "x");
+  j["arms"]["left"]["controller_joint_names"] = {{"elbow_joint", true}};
+  e = setupError(j, "names_bool.json");
+  CHECK(e.field == "arms.left.controller_joint_names.elbow_joint");
+  CHECK(e.value == "true");
+  j["arms"]["left"]["controller_joint_names"] = "left_";
+  e = setupError(j, "names_string.json");
+  CHECK(e.field == "arms.left.controller_joint_names");
+  // The shipped dual_gen3 maps every joint to ros2_kortex-style prefixed names.
+  auto gen3 = loadBimanualSetup(test::robotsPath("setups/dual_gen3.json"));
+  REQUIRE(gen3.ok());
+  CHECK(gen3.value().arm(Arm::kLeft).controller_joint_names.front() == "left_joint_1");
+  CHECK(gen3.value().arm(Arm::kRight).controller_joint_names.back() == "right_joint_7");
+}

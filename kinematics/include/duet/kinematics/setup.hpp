@@ -20,6 +20,10 @@ struct ArmSetup {
   int ee_link = -1;                                        ///< index into model->links()
   Eigen::Isometry3d X_EeT = Eigen::Isometry3d::Identity(); ///< tool frame in the ee link frame
   std::vector<PlacedShape> gripper;                        ///< shapes in the ee link frame
+  /// The name a controller knows each joint by, in URDF chain order (model->joints()): the setup's
+  /// `controller_joint_names` map (URDF joint name -> controller joint name), the URDF name where it has none.
+  /// Distinct within the arm.
+  std::vector<std::string> controller_joint_names;
 
   /// World pose of the tool frame: X_WT = X_WB * FK_ee(q) * X_EeT.
   [[nodiscard]] Eigen::Isometry3d toolPose(const Eigen::Ref<const VectorX>& q) const;
