@@ -1,5 +1,8 @@
 #include "duet/engine/export.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <cstdarg>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -94,10 +97,25 @@ std::vector<std::string> leftRightJointNames(const BimanualSystem& sys) {
   return names;
 }
 
-std::string trajectoryCsv(const BimanualSystem& sys, const SampledTrajectory& traj) {
+std::vector<std::string> leftRightControllerNames(const BimanualSystem& sys) {
+  std::vector<std::string> names;
+  for (Arm a : {Arm::kLeft, Arm::kRight})
+    for (const std::string& n : sys.setup().arm(a).controller_joint_names) names.push_back(n);
+  return names;
+}
+
+std::string sharedControllerName(const BimanualSystem& sys) {
+  for (const std::string& l : sys.setup().arm(Arm::kLeft).controller_joint_names)
+    for (const std::string& r : sys.setup().arm(Arm::kRight).controller_joint_names)
+      if (l == r) return l;
+  return "";
+}
+
+std::string trajectoryCsv(const BimanualSystem& sys, const SampledTrajectory& traj, CsvNames names) {
   const std::vector<int> order = leftRightOrder(sys);
   std::string out = "time";
-  for (const std::string& n : leftRightJointNames(sys)) out += "," + n;
+  for (const std::string& n : names == CsvNames::kUrdf ? leftRightJointNames(sys) : leftRightControllerNames(sys))
+    out += "," + n;
   out += "\n";
   char buf[40];
   for (int k = 0; k < traj.size(); ++k) {
@@ -154,6 +172,7 @@ nlohmann::json trajectoryJson(const Problem& problem, const PipelineResult& r, c
   j["planner_stats"] = statsJson(r.plan.stats);
   j["times_s"] = timesJson(r.times);
   j["joint_names"] = leftRightJointNames(sys);
+  j["controller_joint_names"] = leftRightControllerNames(sys);
   j["time"] = r.trajectory.time;
   j["positions"] = matrixRows(r.trajectory.q, order, 1, false);
   j["velocities"] = matrixRows(r.trajectory.qd, order, 1, false);
@@ -312,6 +331,7 @@ nlohmann::json viewerData(const Problem& problem, const PipelineResult& r, const
   }
   d["plots"] = {{"time", std::move(ptime)},
                 {"joint_names", leftRightJointNames(sys)},
+                {"controller_joint_names", leftRightControllerNames(sys)},
                 {"positions", matrixRows(tr.q, order, std::max(1, plot_stride), true)},
                 {"velocities", matrixRows(tr.qd, order, std::max(1, plot_stride), true)},
                 {"accelerations", matrixRows(tr.qdd, order, std::max(1, plot_stride), true)},
@@ -319,6 +339,162 @@ nlohmann::json viewerData(const Problem& problem, const PipelineResult& r, const
                 {"residual_position", std::move(rp)},
                 {"residual_rotation", std::move(rr)}};
   return d;
+}
+
+namespace {
+
+/// The quintic on [0, T] with value, slope and curvature p0, v0, a0 at 0 and p1, v1, a1 at T, at s.
+double quintic(double p0, double v0, double a0, double p1, double v1, double a1, double T, double s) {
+  const double h = p1 - p0, T2 = T * T;
+  const double c3 = (20 * h - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T2 * T);
+  const double c4 = (-30 * h + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T2 * T2);
+  const double c5 = (12 * h - 6 * (v1 + v0) * T + (a1 - a0) * T2) / (2 * T2 * T2 * T);
+  return p0 + s * (v0 + s * (a0 / 2 + s * (c3 + s * (c4 + s * c5))));
+}
+
+/// A float as YAML 1.1 and 1.2 readers both take it: the shortest round-trip digits, always with a '.'.
+std::string yamlFloat(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  std::string t(buf, res.ptr);
+  const std::size_t e = t.find_first_of("eE");
+  if (t.find('.') == std::string::npos) t.insert(e == std::string::npos ? t.size() : e, ".0");
+  return t;
+}
+
+std::string yamlFloats(const Eigen::MatrixXd& M, int row_begin, int rows, int col) {
+  std::string out = "[";
+  for (int i = 0; i < rows; ++i) {
+    if (i > 0) out += ", ";
+    out += yamlFloat(M(row_begin + i, col));
+  }
+  return out + "]";
+}
+
+std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }
+
+/// printf into a std::string of the size the text needs.
+[[gnu::format(printf, 1, 2)]] std::string strprintf(const char* fmt, ...) {
+  va_list args;
+  va_start(args, fmt);
+  va_list again;
+  va_copy(again, args);
+  const int n = std::vsnprintf(nullptr, 0, fmt, args);
+  va_end(args);
+  std::string out(static_cast<std::size_t>(std::max(n, 0)) + 1, '\0');
+  std::vsnprintf(out.data(), out.size(), fmt, again);
+  va_end(again);
+  out.resize(static_cast<std::size_t>(std::max(n, 0)));
+  return out;
+}
+
+}  // namespace
+
+WaypointSelection selectWaypoints(const BimanualSystem& sys, const SampledTrajectory& traj, double rate) {
+  WaypointSelection w;
+  w.rate = rate;
+  const int n = traj.size();
+  if (n == 0) return w;
+  const double t0 = traj.time.front(), t1 = traj.time.back();
+  if (rate <= 0.0 || n < 3 || rate * (t1 - t0) >= n - 1) {
+    for (int k = 0; k < n; ++k) w.samples.push_back(k);
+    return w;
+  }
+  for (long i = 0;; ++i) {
+    const double t = t0 + static_cast<double>(i) / rate;
+    if (t >= t1) break;
+    const auto it = std::lower_bound(traj.time.begin(), traj.time.end(), t);
+    int k = static_cast<int>(it - traj.time.begin());
+    if (k > 0 && (k == n || t - traj.time[static_cast<std::size_t>(k - 1)] <= traj.time[static_cast<std::size_t>(k)] - t)) --k;
+    if (w.samples.empty() || w.samples.back() < k) w.samples.push_back(k);
+  }
+  if (w.samples.back() != n - 1) w.samples.push_back(n - 1);
+
+  const std::vector<int> order = leftRightOrder(sys);
+  std::vector<int> column_of(order.size());  // left/right index of each state row
+  for (std::size_t c = 0; c < order.size(); ++c) column_of[static_cast<std::size_t>(order[c])] = static_cast<int>(c);
+  VectorX q(sys.dof());
+  for (std::size_t p = 0; p + 1 < w.samples.size(); ++p) {
+    const int a = w.samples[p], b = w.samples[p + 1];
+    const double ta = traj.time[static_cast<std::size_t>(a)], T = traj.time[static_cast<std::size_t>(b)] - ta;
+    for (int k = a + 1; k < b; ++k) {
+      const double s = traj.time[static_cast<std::size_t>(k)] - ta;
+      for (int i = 0; i < sys.dof(); ++i) {
+        q[i] = quintic(traj.q(i, a), traj.qd(i, a), traj.qdd(i, a), traj.q(i, b), traj.qd(i, b), traj.qdd(i, b), T, s);
+        const double d = std::abs(q[i] - traj.q(i, k));
+        if (d > w.max_deviation) {
+          w.max_deviation = d;
+          w.max_deviation_joint = column_of[static_cast<std::size_t>(i)];
+          w.max_deviation_time = traj.time[static_cast<std::size_t>(k)];
+        }
+      }
+      const ConstraintResidual res = sys.residual(q);
+      w.max_residual_position = std::max(w.max_residual_position, res.position_error);
+      w.max_residual_rotation = std::max(w.max_residual_rotation, res.rotation_error);
+    }
+  }
+  return w;
+}
+
+RosDuration rosDuration(double t) {
+  double whole = std::floor(t);
+  double ns = std::round((t - whole) * 1e9);
+  if (ns >= 1e9) {
+    whole += 1.0;
+    ns -= 1e9;
+  }
+  return {static_cast<std::int32_t>(whole), static_cast<std::uint32_t>(ns)};
+}
+
+std::string ros2JointTrajectory(const Problem& problem, const PipelineResult& r, const ExportInfo& info, Arm arm,
+                                const WaypointSelection& points) {
+  const BimanualSystem& sys = *problem.system;
+  const SampledTrajectory& tr = r.trajectory;
+  const ArmSetup& setup_arm = sys.setup().arm(arm);
+  const bool leads = sys.leader() == arm;
+  const int row_begin = leads ? 0 : sys.leaderDof();
+  const int rows = leads ? sys.leaderDof() : sys.followerDof();
+  const std::vector<std::string> lr_names = leftRightJointNames(sys);
+  std::string out;
+  out += "# trajectory_msgs/msg/JointTrajectory written by duet (format duet-ros2-joint-trajectory-1, docs/cli.md)\n";
+  out += strprintf("# arm: %s (%s); setup %s, scene %s, constraint %s, seed %llu; status %s\n", to_string(arm),
+                leads ? "leader" : "follower", info.setup.c_str(), info.scene.empty() ? "none" : info.scene.c_str(),
+                info.constraint.c_str(), static_cast<unsigned long long>(info.seed), to_string(r.status));
+  out += "# joint_names: the setup's arms." + std::string(to_string(arm)) +
+         ".controller_joint_names (URDF names where it has none), in URDF chain order\n";
+  const double rate = tr.size() > 1 ? (tr.size() - 1) / (tr.time.back() - tr.time.front()) : 0.0;
+  if (points.samples.size() == static_cast<std::size_t>(tr.size())) {
+    out += strprintf(
+                  "# points: dense, every control sample (%d at %.6g Hz): exactly the samples the acceptance verified\n"
+                  "#   (residual, position/velocity/acceleration limits, collision with its between-sample guarantee for\n"
+                  "#   motion within a_max dt^2 / 8 of the joint-space line between samples)\n",
+                  tr.size(), rate);
+  } else {
+    const std::string worst =
+        points.max_deviation_joint >= 0 ? lr_names[static_cast<std::size_t>(points.max_deviation_joint)] : "none";
+    out += strprintf(
+                  "# points: sparse, %zu of the %d verified control samples (%.6g Hz), the nearest to every 1/%.6g s and the last;\n"
+                  "#   each point is a verified sample, bit for bit. Between points only the dense samples were verified.\n"
+                  "#   The quintic through the points' positions, velocities and accelerations (what joint_trajectory_controller\n"
+                  "#   interpolates) differs from the verified samples by up to %.3g (rad or m; %s at t = %.6g s), with a\n"
+                  "#   constraint residual up to %.3g m, %.3g rad; its limits and collisions are not checked.\n",
+                  points.samples.size(), tr.size(), rate, points.rate, points.max_deviation, worst.c_str(),
+                  points.max_deviation_time, points.max_residual_position, points.max_residual_rotation);
+  }
+  out += "{\"header\": {\"stamp\": {\"sec\": 0, \"nanosec\": 0}, \"frame_id\": \"\"},\n \"joint_names\": [";
+  for (std::size_t i = 0; i < setup_arm.controller_joint_names.size(); ++i)
+    out += (i > 0 ? ", " : "") + quoted(setup_arm.controller_joint_names[i]);
+  out += "],\n \"points\": [";
+  for (std::size_t p = 0; p < points.samples.size(); ++p) {
+    const int k = points.samples[p];
+    const RosDuration d = rosDuration(tr.time[static_cast<std::size_t>(k)] - tr.time.front());
+    out += p > 0 ? ",\n  " : "\n  ";
+    out += "{\"positions\": " + yamlFloats(tr.q, row_begin, rows, k) + ", \"velocities\": " + yamlFloats(tr.qd, row_begin, rows, k) +
+           ", \"accelerations\": " + yamlFloats(tr.qdd, row_begin, rows, k) + ", \"effort\": [], \"time_from_start\": {\"sec\": " +
+           std::to_string(d.sec) + ", \"nanosec\": " + std::to_string(d.nanosec) + "}}";
+  }
+  out += "\n ]}\n";
+  return out;
 }
 
 std::string fillViewerTemplate(const std::string& template_text, const nlohmann::json& data) {

@@ -1071,3 +1071,71 @@ TEST_CASE("bench merge exits 2 naming the file and what is wrong for shard outpu
     for (const auto& n : c.needles) CHECK_THAT(r.err, Catch::Contains(n));
   }
 }
+
+TEST_CASE("duet plan exits 2 naming the setup file, the map's field and the value for each bad controller joint name map",
+          "[tools][bad_input]") {
+  struct Case {
+    const char* what;
+    const char* arm;
+    json map;
+    std::vector<std::string> needles;
+  };
+  const std::vector<Case> cases = {
+      {"not an object", "left", json::array({"a", "b"}), {"arms.left.controller_joint_names", "expected an object", "'[\"a\",\"b\"]'"}},
+      {"unknown URDF joint", "right", {{"elbow_jiont", "r_elbow"}},
+       {"arms.right.controller_joint_names.elbow_jiont", "not a movable joint of the arm's chain", "shoulder_pan_joint",
+        "did you mean 'elbow_joint'?", "'elbow_jiont'"}},
+      {"a fixed joint", "left", {{"wrist_3-flange", "tip"}}, {"arms.left.controller_joint_names.wrist_3-flange", "not a movable joint"}},
+      {"number for a name", "left", {{"wrist_1_joint", 7}}, {"arms.left.controller_joint_names.wrist_1_joint", "expected a string", "'7'"}},
+      {"null for a name", "right", {{"wrist_2_joint", nullptr}}, {"arms.right.controller_joint_names.wrist_2_joint", "expected a string", "'null'"}},
+      {"empty name", "left", {{"elbow_joint", ""}}, {"arms.left.controller_joint_names.elbow_joint", "must not be empty"}},
+      {"two joints, one name", "left", {{"elbow_joint", "j"}, {"wrist_1_joint", "j"}},
+       {"arms.left.controller_joint_names", "two joints would have the same controller name: elbow_joint and wrist_1_joint", "'j'"}},
+      {"a name taken by an unmapped joint", "right", {{"shoulder_pan_joint", "elbow_joint"}},
+       {"arms.right.controller_joint_names", "same controller name: shoulder_pan_joint and elbow_joint", "'elbow_joint'"}},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    json s = ur5Setup();
+    s["arms"][c.arm]["controller_joint_names"] = c.map;
+    const std::string name = "names_" + std::to_string(k++);
+    INFO(c.what);
+    std::vector<std::string> needles = c.needles;
+    needles.push_back((scratch() / (name + "_setup.json")).string());
+    expectBadInput(plan(queryWithSetup(name, s)), needles);
+  }
+}
+
+TEST_CASE("duet plan exits 2 for ROS 2 and CSV name options that contradict each other or the setup", "[tools][bad_input]") {
+  const std::string out = (scratch() / "out_names").string();
+  // A waypoint rate without the ROS 2 files it shapes.
+  const std::string q = writeJson("names_rate_query.json", ur5Query());
+  CliRun r = runDuet({"plan", q, "--out", out, "--waypoint-rate", "50"});
+  expectBadInput(r, {"--waypoint-rate", "--format ros2", "'50'"});
+  // Bad option values (CLI11's checks).
+  CHECK(runDuet({"plan", q, "--out", out, "--format", "ros3"}).code == 2);
+  CHECK(runDuet({"plan", q, "--out", out, "--format", "ros2", "--waypoint-rate", "-1"}).code == 2);
+  CHECK(runDuet({"plan", q, "--out", out, "--csv-names", "both"}).code == 2);
+  // Controller names both arms share cannot head one CSV: named before anything is written.
+  // Every joint prefixed per arm but the elbows, which both arms' controllers call "elbow".
+  json s = ur5Setup();
+  for (const char* arm : {"left", "right"}) {
+    json map = json::object();
+    for (const char* j : {"shoulder_pan_joint", "shoulder_lift_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"})
+      map[j] = std::string(arm) + "_" + j;
+    map["elbow_joint"] = "elbow";
+    s["arms"][arm]["controller_joint_names"] = map;
+  }
+  const std::string query = queryWithSetup("names_shared", s);
+  r = runDuet({"plan", query, "--out", out, "--csv-names", "controller"});
+  expectBadInput(r, {(scratch() / "names_shared_setup.json").string(), "arms.right.controller_joint_names", "distinct across the arms",
+                     "'elbow'"});
+  CHECK_THAT(r.out, !Catch::Contains("planner:"));  // refused before planning
+  CHECK_FALSE(fs::exists(fs::path(out) / "trajectory.csv"));
+  // The same setup is fine for everything else (the arms' controllers are separate): it plans (exit 0, or 1
+  // should the loaded machine time it out), never a bad-input exit.
+  r = runDuet({"plan", query, "--out", out});
+  INFO(r.err);
+  CHECK(r.code != 2);
+  CHECK_THAT(r.err, !Catch::Contains("controller_joint_names"));
+}

@@ -1,4 +1,6 @@
 #include <catch2/catch.hpp>
+#include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -278,4 +280,222 @@ TEST_CASE("every query option is accepted with a valid value, and an unknown one
     INFO(name);
     CHECK(bad.error().message.find(name) != std::string::npos);
   }
+}
+
+namespace {
+
+/// A ROS 2 file of `duet plan --format ros2`: its comment header and the message (the rest, parsed as JSON).
+struct Ros2File {
+  std::string header, text;
+  nlohmann::json msg;
+};
+
+Ros2File readRos2(const std::string& path) {
+  std::ifstream in(path);
+  REQUIRE(in);
+  Ros2File f;
+  std::string line, body;
+  while (std::getline(in, line)) {
+    f.text += line + "\n";
+    if (!line.empty() && line[0] == '#') f.header += line + "\n";
+    else body += line + "\n";
+  }
+  f.msg = nlohmann::json::parse(body);
+  return f;
+}
+
+double rosTime(const nlohmann::json& d) { return d.at("sec").get<double>() + d.at("nanosec").get<double>() * 1e-9; }
+
+/// Every number token of the text has a '.', so YAML 1.1 readers take it as a float ("1e-05" would be a string);
+/// integers are allowed only as the sec/nanosec fields.
+void checkYamlFloats(const std::string& body) {
+  std::size_t k = 0;
+  while ((k = body.find("\"positions\": [", k)) != std::string::npos) {
+    const std::size_t end = body.find("\"time_from_start\"", k);
+    REQUIRE(end != std::string::npos);
+    std::string token;
+    for (std::size_t i = k + 13; i < end; ++i) {
+      const char c = body[i];
+      const bool digit = std::isdigit(static_cast<unsigned char>(c)) != 0;
+      if (token.empty() ? digit || c == '-' : digit || c == '.' || c == 'e' || c == 'E' || c == '-' || c == '+') {
+        token += c;
+      } else if (!token.empty()) {
+        INFO(token);
+        CHECK(token.find('.') != std::string::npos);
+        token.clear();
+      }
+    }
+    k = end;
+  }
+}
+
+}  // namespace
+
+TEST_CASE("duet plan --format ros2 writes one JointTrajectory per arm with the setup's controller names and the verified samples") {
+  const std::string dir = tempDir("ros2");
+  PlanOptions opt{dir, false, "", true};
+  opt.ros2 = true;
+  opt.csv_names = CsvNames::kController;
+  std::ostringstream out, err;
+  const int code = runPlan(test::robotsPath("queries/demo_tray.json"), opt, robotsDir(), out, err);
+  INFO(out.str() << err.str());
+  REQUIRE(code == kExitOk);
+  std::ifstream jin(dir + "/trajectory.json");
+  const nlohmann::json j = nlohmann::json::parse(jin);
+  const auto& time = j.at("time");
+  const auto& pos = j.at("positions");
+  const auto& vel = j.at("velocities");
+  const auto& acc = j.at("accelerations");
+  REQUIRE(time.size() > 10);
+  // trajectory.json keeps the URDF names and adds the controller names (dual_gen3 maps every joint).
+  REQUIRE(j.at("controller_joint_names").size() == 14);
+  CHECK(j.at("joint_names")[0] == "left/joint_1");
+  CHECK(j.at("controller_joint_names")[0] == "left_joint_1");
+  CHECK(j.at("controller_joint_names")[13] == "right_joint_7");
+  // The CSV asked for controller names carries them, the same values.
+  std::ifstream cin(dir + "/trajectory.csv");
+  std::string header;
+  std::getline(cin, header);
+  const auto cols = splitCsv(header);
+  REQUIRE(cols.size() == 15);
+  CHECK(cols[1] == "left_joint_1");
+  CHECK(cols[8] == "right_joint_1");
+
+  for (int arm = 0; arm < 2; ++arm) {
+    const std::string name = arm == 0 ? "left" : "right";
+    INFO(name);
+    const Ros2File f = readRos2(dir + "/trajectory_" + name + ".ros2.yaml");
+    CHECK_THAT(f.header, Catch::Contains("trajectory_msgs/msg/JointTrajectory"));
+    CHECK_THAT(f.header, Catch::Contains("dense, every control sample"));
+    CHECK_THAT(f.header, Catch::Contains("status verified"));
+    const auto& m = f.msg;
+    REQUIRE(m.at("joint_names").size() == 7);
+    for (int i = 0; i < 7; ++i) CHECK(m.at("joint_names")[static_cast<std::size_t>(i)] == name + "_joint_" + std::to_string(i + 1));
+    CHECK(m.at("header").at("frame_id") == "");
+    const auto& pts = m.at("points");
+    REQUIRE(pts.size() == time.size());
+    double last = -1.0;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      const auto& p = pts[k];
+      REQUIRE(p.at("positions").size() == 7);
+      REQUIRE(p.at("velocities").size() == 7);
+      REQUIRE(p.at("accelerations").size() == 7);
+      const auto& d = p.at("time_from_start");
+      REQUIRE(d.at("nanosec").get<long long>() >= 0);
+      REQUIRE(d.at("nanosec").get<long long>() < 1000000000LL);
+      const double t = rosTime(d);
+      REQUIRE(t > last);
+      last = t;
+      CHECK(std::abs(t - (time[k].get<double>() - time[0].get<double>())) <= 0.6e-9);
+      for (std::size_t i = 0; i < 7; ++i) {
+        const std::size_t c = static_cast<std::size_t>(7 * arm) + i;
+        REQUIRE(p.at("positions")[i].get<double>() == pos[k][c].get<double>());  // bit for bit
+        REQUIRE(p.at("velocities")[i].get<double>() == vel[k][c].get<double>());
+        REQUIRE(p.at("accelerations")[i].get<double>() == acc[k][c].get<double>());
+      }
+    }
+    // At rest at both ends.
+    for (std::size_t i = 0; i < 7; ++i) CHECK(std::abs(pts.back().at("velocities")[i].get<double>()) < 1e-9);
+    checkYamlFloats(f.text);
+  }
+
+  // Sparse: 20 Hz points, each one of the verified samples, with what holds between them stated.
+  const std::string sdir = tempDir("ros2_sparse");
+  PlanOptions sopt{sdir, false, "", true};
+  sopt.ros2 = true;
+  sopt.waypoint_rate = 20.0;
+  std::ostringstream sout, serr;
+  REQUIRE(runPlan(test::robotsPath("queries/demo_tray.json"), sopt, robotsDir(), sout, serr) == kExitOk);
+  CHECK_THAT(sout.str(), Catch::Contains("waypoints:"));
+  const Ros2File f = readRos2(sdir + "/trajectory_left.ros2.yaml");
+  CHECK_THAT(f.header, Catch::Contains("sparse"));
+  CHECK_THAT(f.header, Catch::Contains("Between points only the dense samples were verified"));
+  CHECK_THAT(f.header, Catch::Contains("not checked"));
+  const auto& pts = f.msg.at("points");
+  const double duration = time.back().get<double>() - time.front().get<double>();
+  CHECK(static_cast<double>(pts.size()) >= std::floor(duration * 20.0));
+  CHECK(static_cast<double>(pts.size()) <= std::ceil(duration * 20.0) + 1.0);
+  CHECK(pts.size() < time.size() / 10);
+  CHECK(rosTime(pts.back().at("time_from_start")) == Approx(duration).margin(1e-9));
+  std::size_t k = 0;
+  double last = -1.0;
+  for (const auto& p : pts) {
+    const double t = rosTime(p.at("time_from_start"));
+    REQUIRE(t > last);
+    last = t;
+    while (k < time.size() && std::abs(time[k].get<double>() - time[0].get<double>() - t) > 0.6e-9) ++k;
+    REQUIRE(k < time.size());  // the point is at a sample time ...
+    for (std::size_t i = 0; i < 7; ++i) REQUIRE(p.at("positions")[i].get<double>() == pos[k][i].get<double>());  // ... and is it
+  }
+}
+
+TEST_CASE("sparse waypoints report how far the controller's quintic between them strays from the verified samples") {
+  auto q = parseQuery(test::robotsPath("queries/demo_tray.json"), robotsDir());
+  REQUIRE(q.ok());
+  auto p = makeProblem(q.value());
+  REQUIRE(p.ok());
+  const BimanualSystem& sys = *p.value().system;
+  const int n = sys.dof();
+  // Samples of one quintic per joint at 1 kHz: the quintic through any two of them is the quintic itself.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  SampledTrajectory tr;
+  const int count = 1001;
+  tr.q.resize(n, count);
+  tr.qd.resize(n, count);
+  tr.qdd.resize(n, count);
+  Eigen::MatrixXd c(n, 6);
+  for (int i = 0; i < n; ++i)
+    for (int d = 0; d < 6; ++d) c(i, d) = u(rng);
+  auto fill = [&](double bend) {
+    tr.time.clear();
+    for (int k = 0; k < count; ++k) {
+      const double t = k * 1e-3;
+      tr.time.push_back(t);
+      for (int i = 0; i < n; ++i) {
+        double v = 0, dv = 0, ddv = 0;
+        for (int d = 5; d >= 0; --d) v = v * t + c(i, d);
+        for (int d = 5; d >= 1; --d) dv = dv * t + d * c(i, d);
+        for (int d = 5; d >= 2; --d) ddv = ddv * t + d * (d - 1) * c(i, d);
+        tr.q(i, k) = v + bend * std::sin(40.0 * t);  // a wiggle no quintic through 20 Hz points follows
+        tr.qd(i, k) = dv + bend * 40.0 * std::cos(40.0 * t);
+        tr.qdd(i, k) = ddv - bend * 1600.0 * std::sin(40.0 * t);
+      }
+    }
+  };
+  fill(0.0);
+  const WaypointSelection dense = selectWaypoints(sys, tr, 0.0);
+  CHECK(dense.samples.size() == static_cast<std::size_t>(count));
+  CHECK(dense.max_deviation == 0.0);
+  const WaypointSelection above = selectWaypoints(sys, tr, 5000.0);  // above the control rate: every sample
+  CHECK(above.samples.size() == static_cast<std::size_t>(count));
+  const WaypointSelection exact = selectWaypoints(sys, tr, 20.0);
+  REQUIRE(exact.samples.size() == 21);
+  for (std::size_t w = 0; w < exact.samples.size(); ++w) CHECK(exact.samples[w] == static_cast<int>(50 * w));
+  CHECK(exact.max_deviation < 1e-11);
+  CHECK(exact.max_residual_position > 0.0);  // these states are off the constraint: the residual is measured
+  fill(0.01);
+  const WaypointSelection off = selectWaypoints(sys, tr, 20.0);
+  CHECK(off.max_deviation > 1e-6);
+  CHECK(off.max_deviation < 1e-3);
+  CHECK(off.max_deviation_joint >= 0);
+  CHECK(off.max_deviation_time > 0.0);
+  // A rate that does not divide the control rate takes the nearest samples, first and last included.
+  const WaypointSelection odd = selectWaypoints(sys, tr, 30.0);
+  CHECK(odd.samples.front() == 0);
+  CHECK(odd.samples.back() == count - 1);
+  for (std::size_t w = 1; w + 1 < odd.samples.size(); ++w) CHECK(std::abs(odd.samples[w] * 1e-3 - static_cast<double>(w) / 30.0) <= 0.5e-3 + 1e-12);
+}
+
+TEST_CASE("ROS 2 durations carry whole seconds and nanoseconds below one second") {
+  CHECK(rosDuration(0.0).sec == 0);
+  CHECK(rosDuration(0.0).nanosec == 0u);
+  CHECK(rosDuration(0.001).sec == 0);
+  CHECK(rosDuration(0.001).nanosec == 1000000u);
+  CHECK(rosDuration(2.5).sec == 2);
+  CHECK(rosDuration(2.5).nanosec == 500000000u);
+  CHECK(rosDuration(1.9999999999).sec == 2);  // rounds up into the next second, never nanosec = 1e9
+  CHECK(rosDuration(1.9999999999).nanosec == 0u);
+  CHECK(rosDuration(3.0000000004).nanosec == 0u);
+  CHECK(rosDuration(3.0000000006).nanosec == 1u);
 }

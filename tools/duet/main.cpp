@@ -66,6 +66,15 @@ int main(int argc, char** argv) {
   plan->add_option("query", query_file, "query JSON file (docs/cli.md)")->required();
   plan->add_option("--out", plan_opt.out_dir, "output directory")->capture_default_str();
   plan->add_flag("--view", plan_opt.view, "also write trajectory.html (the viewer)");
+  std::string plan_format, csv_names = "urdf";
+  plan->add_option("--format", plan_format, "also write this format: ros2 = trajectory_<arm>.ros2.yaml per arm (JointTrajectory)")
+      ->check(CLI::IsMember({"ros2"}));
+  auto* waypoint_rate =
+      plan->add_option("--waypoint-rate", plan_opt.waypoint_rate, "Hz of the ROS 2 files' points (default: every control sample)")
+          ->check(CLI::PositiveNumber);
+  plan->add_option("--csv-names", csv_names, "joint names of the CSV header: urdf (left/<urdf joint>) or controller (the setup's)")
+      ->check(CLI::IsMember({"urdf", "controller"}))
+      ->capture_default_str();
 
   std::string demo_out = "out";
   auto* demo = app.add_subcommand("demo", "tray transport with two Kinova Gen3 across spheres (writes the viewer)");
@@ -143,6 +152,12 @@ int main(int argc, char** argv) {
   }
   const std::string robots = robotsDir();
   if (plan->parsed()) {
+    plan_opt.ros2 = plan_format == "ros2";
+    if (waypoint_rate->count() > 0 && !plan_opt.ros2) {
+      std::cerr << "duet: --waypoint-rate: applies to the ROS 2 files only; add --format ros2 (value '" << plan_opt.waypoint_rate << "')\n";
+      return kExitBadInput;
+    }
+    plan_opt.csv_names = csv_names == "controller" ? duet::CsvNames::kController : duet::CsvNames::kUrdf;
     plan_opt.viewer_template = viewerTemplate();
     return runPlan(query_file, plan_opt, robots, std::cout, std::cerr);
   }

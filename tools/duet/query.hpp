@@ -350,6 +350,9 @@ struct PlanOptions {
   bool view = false;
   std::string viewer_template;  ///< path of the viewer template ("" = not available)
   bool quiet = false;
+  bool ros2 = false;            ///< also write trajectory_<arm>.ros2.yaml (a verified trajectory only)
+  double waypoint_rate = 0.0;   ///< Hz of the ROS 2 files' points; 0 = every control sample
+  CsvNames csv_names = CsvNames::kUrdf;  ///< the CSV header's joint names
 };
 
 /// `duet plan`: parses, plans, writes trajectory.csv/json (and .html with view) and prints a summary to `out`
@@ -368,6 +371,14 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
   }
   const Query& query = q.value();
   const Problem& problem = p.value();
+  if (opt.csv_names == CsvNames::kController) {
+    // Both arms' columns in one header: a name both arms' controllers use would make it ambiguous.
+    if (const std::string shared = sharedControllerName(*problem.system); !shared.empty()) {
+      err << "duet: bad query: " << problem.setup->file << ": arms.right.controller_joint_names: a name the left arm's "
+          << "controller has too; --csv-names controller needs names distinct across the arms (value '" << shared << "')\n";
+      return kExitBadInput;
+    }
+  }
   const PipelineSettings settings = makeSettings(query);
   Pipeline pipe(problem, settings);
   PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
@@ -396,12 +407,33 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
   std::string error;
   const std::filesystem::path dir(opt.out_dir);
   if (r.trajectory.size() > 0) {
-    if (!writeTextFile((dir / "trajectory.csv").string(), trajectoryCsv(*problem.system, r.trajectory), error) ||
+    if (!writeTextFile((dir / "trajectory.csv").string(), trajectoryCsv(*problem.system, r.trajectory, opt.csv_names), error) ||
         !writeTextFile((dir / "trajectory.json").string(), trajectoryJson(problem, r, info).dump(1), error)) {
       err << "duet: " << error << "\n";
       return kExitBadInput;
     }
     out << "wrote:         " << (dir / "trajectory.csv").string() << ", " << (dir / "trajectory.json").string() << "\n";
+    if (opt.ros2 && r.status != PipelineStatus::kVerified) {
+      err << "duet: --format ros2: no ROS 2 files for a trajectory that is not verified\n";
+    } else if (opt.ros2) {
+      const WaypointSelection points = selectWaypoints(*problem.system, r.trajectory, opt.waypoint_rate);
+      for (Arm a : {Arm::kLeft, Arm::kRight}) {
+        const std::string file = (dir / ("trajectory_" + std::string(to_string(a)) + ".ros2.yaml")).string();
+        if (!writeTextFile(file, ros2JointTrajectory(problem, r, info, a, points), error)) {
+          err << "duet: " << error << "\n";
+          return kExitBadInput;
+        }
+        out << "ros2:          " << file << "\n";
+      }
+      if (points.samples.size() < static_cast<std::size_t>(r.trajectory.size())) {
+        std::ostringstream os;
+        os.precision(3);
+        os << "waypoints:     " << points.samples.size() << " of " << r.trajectory.size()
+           << " samples; their quintic leaves the verified samples by up to " << points.max_deviation
+           << " rad, residual up to " << points.max_residual_position << " m (not verified between them)\n";
+        out << os.str();
+      }
+    }
     if (opt.view) {
       std::ifstream in(opt.viewer_template, std::ios::binary);
       if (opt.viewer_template.empty() || !in) {
