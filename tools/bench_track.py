@@ -29,7 +29,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 DEFAULT_HISTORY = os.path.join(ROOT, "benchmarks", "history")
-DEFAULT_BINARY = os.path.join(ROOT, "build", "bin", "duet_benchmarks")
+DEFAULT_BINARY = os.path.join(ROOT, "build", "benchmarks", "duet_benchmarks")
 # Where Debian's libbenchmark-tools puts Google Benchmark's comparison tool.
 DEFAULT_COMPARE = "/usr/share/benchmark/compare.py"
 
@@ -262,7 +262,7 @@ def main(argv):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run the benchmarks into a history file")
-    r.add_argument("--binary", default=DEFAULT_BINARY, help="Google Benchmark binary (default build/bin/duet_benchmarks)")
+    r.add_argument("--binary", default=DEFAULT_BINARY, help="Google Benchmark binary (default build/benchmarks/duet_benchmarks)")
     r.add_argument("--filter", default="", help="--benchmark_filter regular expression (default: all)")
     r.add_argument("--repetitions", type=int, default=9, help="repetitions per benchmark (default 9, the U test's minimum for a meaningful p)")
     r.add_argument("--min-time", type=float, default=None, help="--benchmark_min_time in s per repetition")
