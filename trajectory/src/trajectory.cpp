@@ -109,9 +109,9 @@ int Trajectory::sampleCount(double rate_hz) const {
   return static_cast<int>(periods) + 1;
 }
 
-TrajectoryStatus Trajectory::sampleAtRate(std::span<double> times, Eigen::Ref<Eigen::MatrixXd> q,
-                                          Eigen::Ref<Eigen::MatrixXd> qd, Eigen::Ref<Eigen::MatrixXd> qdd,
-                                          double rate_hz) const {
+TrajectoryStatus Trajectory::checkSampling(std::span<double> times, const Eigen::Ref<Eigen::MatrixXd>& q,
+                                           const Eigen::Ref<Eigen::MatrixXd>& qd,
+                                           const Eigen::Ref<Eigen::MatrixXd>& qdd, double rate_hz) const {
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) return TrajectoryStatus::kBadRate;
   if (!valid()) return TrajectoryStatus::kNotRetimed;
   const int count = sampleCount(rate_hz);
@@ -120,6 +120,15 @@ TrajectoryStatus Trajectory::sampleAtRate(std::span<double> times, Eigen::Ref<Ei
       q.rows() != n || qd.rows() != n || qdd.rows() != n) {
     return TrajectoryStatus::kStorageTooSmall;
   }
+  return TrajectoryStatus::kOk;
+}
+
+TrajectoryStatus Trajectory::sampleAtRate(std::span<double> times, Eigen::Ref<Eigen::MatrixXd> q,
+                                          Eigen::Ref<Eigen::MatrixXd> qd, Eigen::Ref<Eigen::MatrixXd> qdd,
+                                          double rate_hz) const {
+  const TrajectoryStatus st = checkSampling(times, q, qd, qdd, rate_hz);
+  if (st != TrajectoryStatus::kOk) return st;
+  const int count = sampleCount(rate_hz);
   for (int k = 0; k < count; ++k) {
     const double t = k + 1 == count ? duration() : static_cast<double>(k) / rate_hz;
     times[static_cast<std::size_t>(k)] = t;
@@ -137,14 +146,9 @@ double Trajectory::gridTimeScale(double rate_hz) const {
 TrajectoryStatus Trajectory::sampleOnGrid(std::span<double> times, Eigen::Ref<Eigen::MatrixXd> q,
                                           Eigen::Ref<Eigen::MatrixXd> qd, Eigen::Ref<Eigen::MatrixXd> qdd,
                                           double rate_hz) const {
-  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) return TrajectoryStatus::kBadRate;
-  if (!valid()) return TrajectoryStatus::kNotRetimed;
+  const TrajectoryStatus st = checkSampling(times, q, qd, qdd, rate_hz);
+  if (st != TrajectoryStatus::kOk) return st;
   const int count = sampleCount(rate_hz);
-  const int n = dof();
-  if (static_cast<int>(times.size()) < count || q.cols() < count || qd.cols() < count || qdd.cols() < count ||
-      q.rows() != n || qd.rows() != n || qdd.rows() != n) {
-    return TrajectoryStatus::kStorageTooSmall;
-  }
   const double lambda = gridTimeScale(rate_hz);
   for (int k = 0; k < count; ++k) {
     const double t = static_cast<double>(k) / rate_hz;

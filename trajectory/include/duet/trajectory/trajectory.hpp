@@ -79,6 +79,10 @@ class Trajectory {
 
  private:
   [[nodiscard]] int interval(double t) const;
+  // The rate, the assignment and the storage of a sampling call (kOk when all fit).
+  [[nodiscard]] TrajectoryStatus checkSampling(std::span<double> times, const Eigen::Ref<Eigen::MatrixXd>& q,
+                                               const Eigen::Ref<Eigen::MatrixXd>& qd,
+                                               const Eigen::Ref<Eigen::MatrixXd>& qdd, double rate_hz) const;
   PathSpline path_;
   std::vector<double> s_, sd_, u_, t_;
 };
