@@ -59,7 +59,7 @@ struct PipelineSettings {
   /// The retimer. Its limits are scaled by 0.99: TOPP-RA meets them at its gridpoints, and the finite differences
   /// of the exported positions (the executed path resampled every 2 cm of chord) then stay below 1 without a
   /// second retiming in most runs: a slowdown retimes, samples and verifies again, ~40 % of t_pipe.
-  ToppraSettings toppra{.velocity_scale = 0.99, .acceleration_scale = 0.99};
+  ToppraSettings toppra{.velocity_scale = 0.995, .acceleration_scale = 0.995};
   /// The final acceptance (acceptance.hpp), run on the samples exactly as exported: residual, position limits,
   /// finite-difference velocity and acceleration, per-sample steps, derivative consistency, and collision at
   /// every sample with the motion between samples covered. Its `clearance` (m, default 0: no contact anywhere
