@@ -1,9 +1,9 @@
 #pragma once
 /// From a planning query to an executable, verified trajectory (paper III-H): RRT-Connect on the manifold,
 /// shortcutting with constraint-aware connections, discontinuity detection and correction (role swap, then
-/// continuation), TOPP-RA retiming, sampling at the control rate with the follower re-solved from the leader's
-/// sample at every sample, and the final acceptance check (residual, limits, collisions). Only a trajectory
-/// that passes every check is returned as kVerified.
+/// continuation), the executed path (executed_path.hpp) and its TOPP-RA retiming, samples on the control grid
+/// each put exactly on the constraint, and the acceptance on those samples as exported (acceptance.hpp). Only
+/// a trajectory that passes every check is returned as kVerified.
 ///
 /// Thread-safety: one Pipeline per thread; the Problem (setup, world, system) is shared as const.
 #include <memory>
@@ -24,7 +24,8 @@ struct PipelineSettings {
   PlannerSettings planner;
   bool simplify = true;              ///< shortcutting on/off (the paper's ablation)
   /// Simplify by tightenPath (path_tightening.hpp: shortcuts, greedy reach, an elastic band of corners)
-  /// instead of random shortcuts, within shortcut_time_limit. It spends its whole budget; on the iiwa shelves
+  /// instead of random shortcuts, within shortcut_time_limit (a wall-time budget: the one stage whose result
+  /// depends on the machine's speed). It spends its whole budget; on the iiwa shelves
   /// its paths were up to 15 % shorter (docs/engine.md, "Path tightening"). Its edges are made at the planner's
   /// step; refine() then checks and repairs them at the fine step.
   bool tighten = false;
@@ -97,8 +98,10 @@ enum class PipelineStatus {
   kDiscontinuity,     ///< a C-space jump that correction could not remove (see message)
   kRetimingFailed,    ///< TOPP-RA failed (see message)
   kResidualViolated,  ///< a sample's residual above tolerance (follower re-solve failed)
-  kLimitViolated,     ///< a position, velocity or acceleration limit exceeded at a sample
-  kCollision,         ///< a sample in collision
+  kLimitViolated,     ///< a position limit, a finite-difference velocity or acceleration, a step or the
+                      ///< derivative consistency failed the acceptance (see acceptance, message)
+  kCollision,         ///< a sample in collision, closer than the clearance, or not clear by enough to cover
+                      ///< the motion to its neighbours (see acceptance, message)
 };
 const char* to_string(PipelineStatus s);
 
@@ -122,7 +125,8 @@ struct PipelineResult {
   double duration = 0.0;            ///< s
   double raw_length = 0.0, length = 0.0;  ///< C-space lengths of the raw and processed paths
   double max_residual_position = 0.0, max_residual_rotation = 0.0;  ///< over all samples (m, rad)
-  double max_velocity_ratio = 0.0, max_acceleration_ratio = 0.0;    ///< over all samples
+  /// Over all samples, of the exported positions' finite differences (the acceptance's).
+  double max_velocity_ratio = 0.0, max_acceleration_ratio = 0.0;
   int discontinuities_found = 0, discontinuities_fixed = 0;
   int shortcuts = 0;
   RouteSearchStats route;           ///< what route search did (status kNoBudget when it was off)
