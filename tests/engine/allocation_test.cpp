@@ -170,11 +170,13 @@ TEST_CASE("sampling a retimed path with the follower re-solved and checked at ev
   int solved = 0, collision_free = 0, checked = 0;
   double residual = 0.0;
   test::AllocationScope scope;
-  // The pipeline's per-sample work (Pipeline::retimeAndVerify): sample, put the sample back on the
-  // constraint (projectOnConstraint), then residual, position limits and (every 10th sample) collisions.
-  CHECK(traj.sampleAtRate(t, q, qd, qdd, rate) == TrajectoryStatus::kOk);
+  // The pipeline's per-sample work (Pipeline::retimeSpline): sample on the grid, put the sample back on the
+  // constraint (projectOnManifold on either chart), then residual, position limits and (every 10th sample) a
+  // clearance test at a distance (the acceptance's).
+  CHECK(traj.sampleOnGrid(t, q, qd, qdd, rate) == TrajectoryStatus::kOk);
+  ProjectionChart chart = ProjectionChart::kFollower;
   for (int k = 0; k < count; ++k) {
-    if (projectOnConstraint(sys, swapped.get(), q.col(k), ws)) ++solved;
+    if (projectOnManifold(sys, swapped.get(), q.col(k), ws, chart, 0.02, kExecutedSingularMargin)) ++solved;
     const VectorX state = q.col(k);
     residual = std::max(residual, sys.residual(state).position_error);
     (void)sys.leaderModel().withinLimits(state.head(nL), 1e-9);
@@ -182,6 +184,7 @@ TEST_CASE("sampling a retimed path with the follower re-solved and checked at ev
       ++checked;
       sys.toLeftRight(state, ws.q_left, ws.q_right);
       collision_free += sys.world().isValid(ws.q_left, ws.q_right, ws.collision) ? 1 : 0;
+      (void)sys.world().isClear(ws.q_left, ws.q_right, ws.collision, 1e-3, 5e-4);
     }
   }
   const std::size_t allocations = scope.allocations();
