@@ -5,7 +5,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -26,14 +25,38 @@ struct MergeError {
 
 [[noreturn]] void fail(const std::string& message) { throw MergeError{message}; }
 
-/// "i/n" with 0 <= i < n, else nullopt.
+// True when s is 1 to max_length decimal digits. (Hand-written: std::regex trips gcc 12's maybe-uninitialized
+// warning in the sanitizer builds, where warnings are errors.)
+bool digits(const std::string& s, std::size_t max_length) {
+  return !s.empty() && s.size() <= max_length &&
+         std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+/// "i/n" with 0 <= i < n (each at most 6 digits), else nullopt.
 std::optional<std::pair<int, int>> parseShard(const std::string& s) {
-  static const std::regex re("([0-9]{1,6})/([0-9]{1,6})");
-  std::smatch m;
-  if (!std::regex_match(s, m, re)) return std::nullopt;
-  const int i = std::stoi(m[1]), n = std::stoi(m[2]);
+  const auto slash = s.find('/');
+  if (slash == std::string::npos) return std::nullopt;
+  const std::string a = s.substr(0, slash), b = s.substr(slash + 1);
+  if (!digits(a, 6) || !digits(b, 6)) return std::nullopt;
+  const int i = std::stoi(a), n = std::stoi(b);
   if (n < 1 || i >= n) return std::nullopt;
   return std::make_pair(i, n);
+}
+
+// The "i/n" token after each "shard " in line: [begin, end) positions of the token (empty when none valid).
+std::vector<std::pair<std::size_t, std::size_t>> shardTokens(const std::string& line) {
+  std::vector<std::pair<std::size_t, std::size_t>> out;
+  const std::string key = "shard ";
+  for (std::size_t at = line.find(key); at != std::string::npos; at = line.find(key, at + 1)) {
+    const std::size_t begin = at + key.size();
+    std::size_t end = begin;
+    while (end < line.size() && ((line[end] >= '0' && line[end] <= '9') || line[end] == '/')) ++end;
+    const std::string token = line.substr(begin, end - begin);
+    const auto slash = token.find('/');
+    if (slash != std::string::npos && digits(token.substr(0, slash), 6) && digits(token.substr(slash + 1), 6))
+      out.emplace_back(begin, end);
+  }
+  return out;
 }
 
 /// Checks that the shards (file, i, n) are every i of one n, each once; `what` names the kind of output.
@@ -243,10 +266,9 @@ class LineReader {
 
 /// The number at the start of `line` followed by `suffix` ("12 runs per planner").
 long long countLine(LineReader& in, const std::string& line, const std::string& suffix) {
-  static const std::regex re("([0-9]{1,9})");
   const auto sp = line.find(' ');
   const std::string head = line.substr(0, sp);
-  if (sp == std::string::npos || line.substr(sp) != suffix || !std::regex_match(head, re))
+  if (sp == std::string::npos || line.substr(sp) != suffix || !digits(head, 9))
     in.bad("'N" + suffix + "'", line);
   return std::stoll(head);
 }
@@ -264,8 +286,13 @@ OmplLog readOmplLog(const std::string& file) {
   if (log.version.find(" version ") == std::string::npos) in.bad("'<program> version <v>'", log.version);
   log.experiment = prefixed("Experiment ");
   // The merged log is written to <experiment>.log: a name, not a path.
-  static const std::regex name_re("[A-Za-z0-9_][A-Za-z0-9_.+-]{0,200}");
-  if (!std::regex_match(log.experiment, name_re)) in.bad("an experiment name (letters, digits, _ . + -)", log.experiment);
+  const auto name_char = [](char c, bool first) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+           (!first && (c == '.' || c == '+' || c == '-'));
+  };
+  bool name_ok = !log.experiment.empty() && log.experiment.size() <= 201;
+  for (std::size_t k = 0; name_ok && k < log.experiment.size(); ++k) name_ok = name_char(log.experiment[k], k == 0);
+  if (!name_ok) in.bad("an experiment name (letters, digits, _ . + -)", log.experiment);
   log.host = prefixed("Running on ");
   log.date = prefixed("Starting at ");
   for (std::vector<std::string>* block : {&log.setup, &log.cpu}) {
@@ -318,11 +345,11 @@ OmplLog readOmplLog(const std::string& file) {
   }
   if (!in.atEnd()) in.bad("the end of the log", in.next("the end"));
   // The shard is part of the setup block ("; shard i/n").
-  static const std::regex shard_re("shard ([0-9]{1,6}/[0-9]{1,6})");
-  std::smatch m;
   std::optional<std::pair<int, int>> shard;
-  for (const std::string& line : log.setup)
-    if (std::regex_search(line, m, shard_re)) shard = parseShard(m[1]);
+  for (const std::string& line : log.setup) {
+    const auto tokens = shardTokens(line);
+    if (!tokens.empty()) shard = parseShard(line.substr(tokens.front().first, tokens.front().second - tokens.front().first));
+  }
   if (!shard) fail(file + ": the setup block names no shard i/n (not a log of duet bench platforms?)");
   log.shard = *shard;
   return log;
@@ -337,8 +364,10 @@ std::string field(const std::string& values, std::size_t index) {
 
 /// The setup block without its shard (the rest must be equal across the shards of one run).
 std::vector<std::string> unsharded(std::vector<std::string> setup) {
-  static const std::regex shard_re("shard [0-9]{1,6}/[0-9]{1,6}");
-  for (std::string& line : setup) line = std::regex_replace(line, shard_re, "shard 0/1");
+  for (std::string& line : setup) {
+    const auto tokens = shardTokens(line);
+    for (auto it = tokens.rbegin(); it != tokens.rend(); ++it) line.replace(it->first, it->second - it->first, "0/1");
+  }
   return setup;
 }
 
@@ -404,8 +433,7 @@ std::string mergeOmpl(std::vector<OmplLog> logs) {
         long long q = static_cast<long long>(runs.size());
         if (query_column != pl.properties.end()) {
           const std::string v = field(values, static_cast<std::size_t>(query_column - pl.properties.begin()));
-          static const std::regex int_re("[0-9]{1,12}");
-          if (!std::regex_match(v, int_re)) fail(l.file + ": planner " + pl.name + ": query '" + v + "' is not an integer");
+          if (!digits(v, 12)) fail(l.file + ": planner " + pl.name + ": query '" + v + "' is not an integer");
           q = std::stoll(v);
           if (owner.count(q)) fail(l.file + ": planner " + pl.name + ": query " + v + " is also in " + owner.at(q));
           owner[q] = l.file;
