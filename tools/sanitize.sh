@@ -33,9 +33,9 @@ run_asan() {
   cmake -S "$here" -B "$b" "${common[@]}" -DDUET_SANITIZE=address,undefined >/dev/null
   cmake --build "$b" --target "${test_targets[@]}" -j "$jobs"
   # consumer_build installs and builds an outside project (a packaging check, nothing to instrument);
-  # the viewer browser tests are JavaScript in Chromium (nothing to instrument; viewer_demo_plan, which runs
-  # the instrumented duet program, stays).
-  ctest --test-dir "$b" --output-on-failure -j "$jobs" -E '^(consumer_build|viewer_browser|viewer_.*_browser)$'
+  # the viewer browser tests are JavaScript in Chromium and bench_track a Python script over an uninstrumented
+  # probe (nothing to instrument; viewer_demo_plan, which runs the instrumented duet program, stays).
+  ctest --test-dir "$b" --output-on-failure -j "$jobs" -E '^(consumer_build|bench_track|viewer_browser|viewer_.*_browser)$'
   echo "sanitize: asan+ubsan passed in $(( $(stamp) - t0 )) s"
 }
 

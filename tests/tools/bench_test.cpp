@@ -266,7 +266,8 @@ TEST_CASE("failed runs leave the values they do not have empty in the OMPL log a
     CHECK_FALSE(run[column("time REAL")].empty());  // the time spent is a value the run has
     CHECK_FALSE(run[column("pipeline time REAL")].empty());
   }
-  for (const auto& run : readJson(d + "/r.json").at("cells").at(0).at("runs")) {
+  const nlohmann::json results = readJson(d + "/r.json");  // kept alive: the loop runs over a part of it
+  for (const auto& run : results.at("cells").at(0).at("runs")) {
     CHECK(run.at("length").is_null());
     CHECK(run.at("raw_length").is_null());
     CHECK(run.at("duration_s").is_null());
