@@ -250,6 +250,11 @@ TEST_CASE("the same query and seed give bitwise the same trajectory on an idle a
   const Problem iiwa = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
   PipelineSettings s;
   s.planner.seed = 4;
+  // Only the work budgets bind: the wall-clock caps are lifted, as a slow (sanitizer) build would hit them.
+  s.shortcut_time_limit = 1e6;
+  s.repair_time_limit = 1e6;
+  s.route.time_limit = 1e6;
+  s.planner.time_limit = 1e3;
   const bool route = GENERATE(false, true);  // route search's budget is its edge checks, not its wall time
   s.route_search = route;
   s.cost = PathCost::kArmAngle;

@@ -650,7 +650,11 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       if (method == Method::kDuetNoSimplify) settings.simplify = false;
       if (method == Method::kBaseline) settings.route_search = false;  // the paper's method, as published
       // Results independent of machine load: shortcutting bounded by its attempt count only.
-      if (opt.deterministic) settings.shortcut_time_limit = std::numeric_limits<double>::infinity();
+      if (opt.deterministic) {  // no wall-clock cap at all (slow builds, sanitizers): only work budgets bind
+        settings.shortcut_time_limit = std::numeric_limits<double>::infinity();
+        settings.repair_time_limit = 1e6;
+        settings.route.time_limit = 1e6;
+      }
       if (opt.clearance >= 0.0) settings.acceptance.clearance = opt.clearance;
       const bool keep_csv = !opt.trajectories_dir.empty() && method == Method::kDuet;
       const auto t_job = std::chrono::steady_clock::now();
