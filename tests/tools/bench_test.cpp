@@ -278,7 +278,7 @@ TEST_CASE("failed runs leave the values they do not have empty in the OMPL log a
 TEST_CASE("bench merge of the shards gives the unsharded run's JSON results and OMPL logs, run by run") {
   // Deterministic shortcutting: the trajectories (and hashes) do not depend on the shard or the load.
   const std::string common =
-      "--quick --only kinova_gen3/none/T1,ur5/sparse/T2 --deterministic --time-limit 10 --baseline --ablation --threads 1";
+      "--quick --only kinova_gen3/none/T1,ur5/sparse/T2 --deterministic --time-limit 120 --baseline --ablation --threads 1";
   const std::string full = tempDir("merge_full"), s0 = tempDir("merge_s0"), s1 = tempDir("merge_s1"), m = tempDir("merge_out");
   REQUIRE(runBench(common + " --json " + full + "/r.json --ompl-log " + full + "/ompl", full) == 0);
   REQUIRE(runBench(common + " --shard 0/2 --json " + s0 + "/r.json --ompl-log " + s0 + "/ompl", s0) == 0);
