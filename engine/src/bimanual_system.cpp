@@ -262,23 +262,4 @@ void swapRoles(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& q, Ve
   out.tail(nL) = q.head(nL);
 }
 
-bool projectOnConstraint(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
-                         SystemWorkspace& ws, double max_shift) {
-  const int nL = sys.leaderDof(), nF = sys.followerDof();
-  const VectorX q_L = q.head(nL);
-  const VectorX seed_F = q.tail(nF);
-  VectorX out(nF);
-  if (sys.lift(q_L, seed_F, ws, out) == IkStatus::kSolved && (out - seed_F).cwiseAbs().maxCoeff() <= max_shift) {
-    q.tail(nF) = out;
-    return true;
-  }
-  if (!swapped) return false;
-  out.resize(nL);
-  if (swapped->lift(seed_F, q_L, ws, out) == IkStatus::kSolved && (out - q_L).cwiseAbs().maxCoeff() <= max_shift) {
-    q.head(nL) = out;
-    return true;
-  }
-  return false;
-}
-
 }  // namespace duet

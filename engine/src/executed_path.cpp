@@ -70,15 +70,17 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
   ExecutedPathReport rep;
   PathSpline planned;
   const PathStatus ps = planned.build(waypoints);
+  if (ps == PathStatus::kZeroLength && out.build(waypoints) == PathStatus::kZeroLength) {
+    rep.samples = 1;  // a path that stays in place: the spline is its single state
+    return rep;
+  }
   if (ps != PathStatus::kOk) {
+    rep.failure = ExecutedPathFailure::kSpline;
     rep.message = std::string("path spline: ") + to_string(ps);
-    if (ps == PathStatus::kZeroLength) {
-      rep.ok = out.build(waypoints) == PathStatus::kZeroLength;
-      rep.samples = 1;
-    }
     return rep;
   }
   if (!(step > 0.0) || !std::isfinite(step)) {
+    rep.failure = ExecutedPathFailure::kSpline;
     rep.message = "resampling step " + std::to_string(step) + " is not a finite value > 0";
     return rep;
   }
@@ -119,6 +121,7 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
       char buf[160];
       std::snprintf(buf, sizeof buf, "the executed path cannot be put on the constraint at s = %.6g of %.6g rad", s,
                     planned.length());
+      rep.failure = ExecutedPathFailure::kProjection;
       rep.message = buf;
       return rep;
     }
@@ -127,6 +130,7 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
     if ((move - prev_move).cwiseAbs().maxCoeff() > max_shift) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "the executed path changes branch at s = %.6g of %.6g rad", s, planned.length());
+      rep.failure = ExecutedPathFailure::kBranchChange;
       rep.message = buf;
       return rep;
     }
@@ -138,10 +142,9 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
   }
   const PathStatus st = out.build(points);
   if (st != PathStatus::kOk) {
+    rep.failure = ExecutedPathFailure::kSpline;
     rep.message = std::string("executed path spline: ") + to_string(st);
-    return rep;
   }
-  rep.ok = true;
   return rep;
 }
 

@@ -251,7 +251,7 @@ bool Pipeline::refine(std::vector<VectorX>& path, PipelineResult& r) {
     replanned = replanned || planned;
   }
   // A local plan wanders even after its own shortcuts: shorten the whole path again around it (fine-checked).
-  if (replanned) r.shortcuts += shortcut(path, fineSettings(), &fine, settings_.shortcut_attempts,
+  if (replanned) r.shortcuts += shortcut(path, fine, true, settings_.shortcut_attempts,
                                          settings_.shortcut_time_limit, padded);
   unwrapPath(sys, path);
   return true;
@@ -315,7 +315,7 @@ bool Pipeline::planAroundStep(std::vector<VectorX>& path, std::size_t& k, bool p
     lp.path.front() = path[a];
     lp.path.back() = path[b];
     // A raw RRT path wanders: shorten the replacement (its shortcuts are made at the fine step already).
-    (void)shortcut(lp.path, fine, nullptr, settings_.shortcut_attempts, settings_.repair_time_limit, padded);
+    (void)shortcut(lp.path, fine, false, settings_.shortcut_attempts, settings_.repair_time_limit, padded);
     lp.path.erase(lp.path.begin());  // path[a] itself stays
     k = splice(path, a, b, lp.path);
     return true;
@@ -373,7 +373,6 @@ Pipeline::CheckWorld Pipeline::checkWorld(bool padded) {
 int Pipeline::simplify(std::vector<VectorX>& path) {
   InterpolationSettings is = settings_.planner.interpolation;
   is.mode = settings_.planner.sampler == SamplerMode::kJoint ? PredictorMode::kJoint : PredictorMode::kCartesian;
-  const InterpolationSettings fine = fineSettings();
   if (settings_.tighten) {
     TighteningSettings ts;
     ts.interpolation = is;
@@ -387,7 +386,7 @@ int Pipeline::simplify(std::vector<VectorX>& path) {
   }
   // After route search, keep its clearance too: its taut routes rest on the padded world, and a shortcut made
   // on the problem's own world grazed a shelf there (a collision at a 1 kHz sample that replanning repeated).
-  return shortcut(path, is, settings_.segment_check_subdivisions > 1 ? &fine : nullptr, settings_.shortcut_attempts,
+  return shortcut(path, is, settings_.segment_check_subdivisions > 1, settings_.shortcut_attempts,
                   settings_.shortcut_time_limit, paddedEnds(path));
 }
 
@@ -398,20 +397,16 @@ InterpolationSettings Pipeline::fineSettings() const {
   return fine;
 }
 
-bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine,
-                         bool padded) {
-  InterpolationCounters counters;
-  const CheckWorld w = checkWorld(padded);
+bool Pipeline::stepsFree(const VectorX& first, const std::vector<VectorX>& states, bool padded) {
   const VectorX* prev = &first;
   for (const VectorX& q : states) {
-    if (!interpolateDual(*w.sys, w.swapped, *prev, q, 1.0, fine, w.ws, counters, [](const VectorX&) {}).reached)
-      return false;
+    if (!fineWalk(*prev, q, padded, 0.0, nullptr)) return false;
     prev = &q;
   }
   return true;
 }
 
-int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
+int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, bool fine_check,
                        int attempts, double time_limit, bool padded) {
   const BimanualSystem& sys = *problem_.system;
   const CheckWorld w = checkWorld(padded);
@@ -441,7 +436,7 @@ int Pipeline::shortcut(std::vector<VectorX>& path, const InterpolationSettings& 
     segment.back() = path[j];  // keep the waypoint exactly (equal within the reach tolerance)
     // A shortcut pulls the path taut against the obstacles, where the motion between two valid states can
     // graze one: its steps must also pass the fine segment check.
-    if (fine != nullptr && !stepsFree(path[i], segment, *fine, padded)) continue;
+    if (fine_check && !stepsFree(path[i], segment, padded)) continue;
     (void)splice(path, i, j, segment);
     ++accepted;
     idle = -1;
@@ -534,9 +529,9 @@ void Pipeline::retimeAndVerify(const std::vector<VectorX>& path, PipelineResult&
   PathSpline executed;
   if (path.size() >= 2) {
     r.executed = buildExecutedPath(sys, swapped_.get(), W, settings_.resample_step, ws_, executed);
-    if (!r.executed.ok) {
-      r.status = path.size() >= 2 && r.executed.message.rfind("path spline", 0) == 0 ? PipelineStatus::kRetimingFailed
-                                                                                     : PipelineStatus::kDiscontinuity;
+    if (!r.executed.ok()) {
+      r.status = r.executed.failure == ExecutedPathFailure::kSpline ? PipelineStatus::kRetimingFailed
+                                                                    : PipelineStatus::kDiscontinuity;
       r.message = r.executed.message;
       r.times.retime += since(t);
       return;

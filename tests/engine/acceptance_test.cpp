@@ -228,7 +228,7 @@ TEST_CASE("the executed path runs through the planner's states bit for bit and t
     PathSpline exec;
     const ExecutedPathReport rep = buildExecutedPath(sys, swapped.get(), W, 0.01, ws, exec);
     INFO("seed " << seed << ": " << rep.message);
-    REQUIRE(rep.ok);
+    REQUIRE(rep.ok());
     REQUIRE(rep.samples >= static_cast<int>(plan.path.size()));
     REQUIRE(rep.max_correction < 0.02);
     // Every knot of the executed spline is on the constraint; the planner's states are among them exactly.

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <random>
 
+#include "duet/engine/executed_path.hpp"
 #include "duet/engine/interpolation.hpp"
 #include "duet/engine/problem.hpp"
 #include "test_paths.hpp"
@@ -140,7 +141,8 @@ TEST_CASE("spline samples near the manifold are projected onto the constraint wi
     Eigen::VectorXd off = q;
     for (int i = 0; i < n; ++i) off[i] += noise(rng);
     const Eigen::VectorXd before = off;
-    if (!projectOnConstraint(sys, swapped.get(), off, ws)) {
+    ProjectionChart chart = ProjectionChart::kFollower;
+    if (!projectOnManifold(sys, swapped.get(), off, ws, chart)) {
       REQUIRE((off - before).cwiseAbs().maxCoeff() == 0.0);  // unchanged on failure
       continue;
     }

@@ -181,14 +181,6 @@ class BimanualSystem {
 /// the other's with the two parts exchanged (swapRoles).
 std::shared_ptr<const BimanualSystem> makeRoleSwapped(const BimanualSystem& sys);
 
-/// Puts a state sampled off the manifold (a spline sample) back on the constraint, in place: the follower
-/// re-solved from the leader by warm IK seeded with the sample's follower part; where that fails or lands
-/// more than `max_shift` (rad, inf norm) from the seed — a branch change, not a correction, as near the
-/// follower's singular set — and `swapped` is given, the leader re-solved from the follower on the other
-/// chart instead. False when neither works (q unchanged). No allocation.
-bool projectOnConstraint(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
-                         SystemWorkspace& ws, double max_shift = 0.02);
-
 /// A full state of `sys` ([leader; follower]) in the ordering of its role-swapped system ([follower; leader]).
 void swapRoles(const BimanualSystem& sys, const Eigen::Ref<const VectorX>& q, VectorX& out);
 

@@ -49,9 +49,18 @@ bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped,
 /// singular set while the other arm is regular.
 inline constexpr double kExecutedSingularMargin = 0.01;
 
+/// Why buildExecutedPath failed.
+enum class ExecutedPathFailure {
+  kNone,
+  kSpline,        ///< the waypoints do not make a spline, or the resampling step is not a finite value > 0
+  kProjection,    ///< a sample could not be put on the constraint by either chart
+  kBranchChange,  ///< a sample's projection moved more than max_shift from its predecessor's
+};
+
 /// Outcome of buildExecutedPath.
 struct ExecutedPathReport {
-  bool ok = false;
+  ExecutedPathFailure failure = ExecutedPathFailure::kNone;
+  [[nodiscard]] bool ok() const { return failure == ExecutedPathFailure::kNone; }
   int samples = 0;              ///< projected points the spline runs through
   int leader_resolved = 0;      ///< of those, projected by re-solving the leader (the second chart)
   double max_correction = 0.0;  ///< rad, largest projection move from the planner-state spline

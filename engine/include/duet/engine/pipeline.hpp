@@ -196,12 +196,11 @@ class Pipeline {
   [[nodiscard]] InterpolationSettings fineSettings() const;
   // True when every step first -> states[0] -> states[1] ... passes the fine segment check (on the padded
   // world when `padded`).
-  bool stepsFree(const VectorX& first, const std::vector<VectorX>& states, const InterpolationSettings& fine,
-                 bool padded);
-  // Random shortcuts made with `is` (each also fine-checked when `fine` is given), on the padded world when
-  // `padded` (route_sys_ must exist); returns the accepted count.
-  int shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, const InterpolationSettings* fine,
-               int attempts, double time_limit, bool padded);
+  bool stepsFree(const VectorX& first, const std::vector<VectorX>& states, bool padded);
+  // Random shortcuts made with `is` (each also passing the fine segment check when `fine_check`), on the padded
+  // world when `padded` (route_sys_ must exist); returns the accepted count.
+  int shortcut(std::vector<VectorX>& path, const InterpolationSettings& is, bool fine_check, int attempts,
+               double time_limit, bool padded);
   void retimeSlowerIfOverLimits(const PathSpline& executed, PipelineResult& r);
   // Repairs of a blocked step k-1 -> k (k moves to the last state of the replacement): a fine walk between
   // states on either side, on the padded world or on the problem's own one keeping min_distance (m, 0: none)
