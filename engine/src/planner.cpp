@@ -1,4 +1,5 @@
 #include "duet/engine/planner.hpp"
+#include "duet/engine/components.hpp"
 #include "duet/engine/route_search.hpp"
 
 #include <algorithm>
@@ -24,6 +25,7 @@ const char* to_string(PlanStatus s) {
     case PlanStatus::kNoStartPreimage: return "no valid start preimage";
     case PlanStatus::kNoGoalPreimage: return "no valid goal preimage";
     case PlanStatus::kInvalidInput: return "invalid input";
+    case PlanStatus::kDisconnected: return "start and goal disconnected";
   }
   return "?";
 }
@@ -158,6 +160,25 @@ void addJointRepresentatives(const BimanualSystem& sys, const std::vector<int>& 
   }
 }
 
+void alignJointRepresentatives(const BimanualSystem& sys, const VectorX& reference, std::vector<VectorX>& states) {
+  std::vector<VectorX> aligned;
+  for (const VectorX& x : states) {
+    VectorX q = x;
+    for (int i = 0; i < sys.dof(); ++i) {
+      const double lo = sys.lower()[i], hi = sys.upper()[i];
+      if (sys.wraps(i) || !(hi - lo > 2.0 * M_PI + 1e-9) || !std::isfinite(hi - lo)) continue;
+      // The representatives within the limits: x + 2 pi k for k from the lowest to the highest that fit.
+      const double k_lo = std::ceil((lo - q[i]) / (2.0 * M_PI)), k_hi = std::floor((hi - q[i]) / (2.0 * M_PI));
+      const double k = std::clamp(std::round((reference[i] - q[i]) / (2.0 * M_PI)), k_lo, k_hi);
+      q[i] += 2.0 * M_PI * k;
+    }
+    if (q != x && std::find(aligned.begin(), aligned.end(), q) == aligned.end() &&
+        std::find(states.begin(), states.end(), q) == states.end())
+      aligned.push_back(q);
+  }
+  states.insert(states.begin(), aligned.begin(), aligned.end());
+}
+
 EndpointSet makeEndpointSet(const BimanualSystem& sys, const Endpoint& e, const PlannerSettings& s, SystemWorkspace& ws) {
   EndpointSet out;
   const int nL = sys.leaderDof(), nF = sys.followerDof();
@@ -287,9 +308,53 @@ PlanResult RrtConnectPlanner::plan(const Endpoint& start, const Endpoint& goal) 
   };
   if (s.states.empty()) return failed(s, start, true);
   if (g.states.empty()) return failed(g, goal, false);
-  PlanResult p = plan(s.states, g.states);
-  p.stats.time_endpoints = r.stats.time_endpoints;
-  p.stats.time_total += r.stats.time_endpoints;
+  std::vector<VectorX> starts = s.states, goals = g.states;
+  const bool start_pose = start.kind == Endpoint::Kind::kPose, goal_pose = goal.kind == Endpoint::Kind::kPose;
+  if (settings_.joint_representatives && !start_pose && goal_pose) alignJointRepresentatives(*sys_, starts.front(), goals);
+  if (settings_.joint_representatives && start_pose && !goal_pose) alignJointRepresentatives(*sys_, goals.front(), starts);
+  std::size_t dropped_starts = 0, dropped_goals = 0;
+  if (settings_.component_check) {
+    const LiftClass lift(*sys_);
+    if (lift.defined()) {
+      // Classes relative to the first start state: +1 or -1 each.
+      std::vector<int> cs, cg;
+      for (const VectorX& q : starts) cs.push_back(lift.compare(starts.front(), q));
+      for (const VectorX& q : goals) cg.push_back(lift.compare(starts.front(), q));
+      const auto has = [](const std::vector<int>& v, int c) { return std::find(v.begin(), v.end(), c) != v.end(); };
+      const auto keep = [&](std::vector<VectorX>& set, const std::vector<int>& cls, const std::vector<int>& other) {
+        std::vector<VectorX> kept;
+        for (std::size_t k = 0; k < set.size(); ++k)
+          if (has(other, cls[k])) kept.push_back(std::move(set[k]));
+        const std::size_t dropped = set.size() - kept.size();
+        set = std::move(kept);
+        return dropped;
+      };
+      const std::vector<VectorX> goals_before = goals;
+      dropped_starts = keep(starts, cs, cg);
+      dropped_goals = keep(goals, cg, cs);
+      if (starts.empty()) {
+        r.status = PlanStatus::kDisconnected;
+        if (!start_pose && !goal_pose)
+          r.message = "the goal configuration is not in the start configuration's connected component: " +
+                      lift.explain(goals_before.front());
+        else
+          r.message = std::string("no ") + (start_pose ? "start preimage" : "start") + " and " +
+                      (goal_pose ? "goal preimage (of " + std::to_string(goals_before.size()) + ")" : "goal") +
+                      " lie in one connected component: " + LiftClass::kReason;
+        r.stats.start_roots_dropped = s.states.size();
+        r.stats.goal_roots_dropped = goals_before.size();
+        r.stats.time_endpoints = seconds(t0, Clock::now());
+        r.stats.time_total = r.stats.time_endpoints;
+        return r;
+      }
+    }
+  }
+  const double t_endpoints = seconds(t0, Clock::now());
+  PlanResult p = plan(starts, goals);
+  p.stats.start_roots_dropped = dropped_starts;
+  p.stats.goal_roots_dropped = dropped_goals;
+  p.stats.time_endpoints = t_endpoints;
+  p.stats.time_total += t_endpoints;
   return p;
 }
 

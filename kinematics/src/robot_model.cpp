@@ -117,6 +117,22 @@ Eigen::Isometry3d RobotModel::forwardKinematics(const Eigen::Ref<const VectorX>&
   return X;
 }
 
+Eigen::Quaterniond RobotModel::rotationLift(const Eigen::Ref<const VectorX>& q, int link) const {
+  // The fixed rotations' quaternions are any one of their two lifts (the same one on every call); the joint
+  // rotations take the half angle of q itself, never reduced modulo 2 pi.
+  Eigen::Quaterniond Q = Eigen::Quaterniond::Identity();
+  const LinkInfo& L = links_[static_cast<std::size_t>(link)];
+  for (int i = 0; i <= L.joint; ++i) {
+    const JointInfo& j = joints_[static_cast<std::size_t>(i)];
+    Q = Q * Eigen::Quaterniond(j.X_PJ.linear());
+    if (j.type == JointType::kPrismatic) continue;
+    const double h = 0.5 * q[i];
+    const Eigen::Vector3d v = std::sin(h) * j.axis;
+    Q = Q * Eigen::Quaterniond(std::cos(h), v.x(), v.y(), v.z());
+  }
+  return Q * Eigen::Quaterniond(L.X_JL.linear());
+}
+
 void RobotModel::forwardKinematicsAll(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d* X_BL) const {
   Eigen::Matrix3d R[kMaxDof];
   Eigen::Vector3d p[kMaxDof];

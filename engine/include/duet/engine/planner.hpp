@@ -89,6 +89,10 @@ struct PlannerSettings {
   /// connected components of the valid manifold (docs/engine.md, "Joint representatives"). No effect on
   /// systems without such joints (Gen3: continuous joints; iiwa: ranges below 2 pi) or on configurations.
   bool joint_representatives = true;
+  /// Drop the start and goal states that lie in another connected component than every state of the other end
+  /// (components.hpp: the closed chain's lift class, a proof, no search) and report kDisconnected when none
+  /// is left, instead of searching until the time limit. Off only to check the proof against a search.
+  bool component_check = true;
   const std::atomic<bool>* cancel = nullptr;  ///< set from another thread to stop
 };
 
@@ -103,6 +107,9 @@ enum class PlanStatus {
   kNoStartPreimage,  ///< a start pose has no valid bimanual preimage
   kNoGoalPreimage,
   kInvalidInput,     ///< settings or endpoints malformed (sizes, NaN, contradictory orientation)
+  /// Proven infeasible before any search: no start state and goal state lie in one connected component of the
+  /// closed chain's configurations (components.hpp); the message names the invariant and the joints.
+  kDisconnected,
 };
 const char* to_string(PlanStatus s);
 
@@ -113,6 +120,8 @@ struct PlannerStats {
   std::uint64_t box_rejections = 0;       ///< leader samples outside the reachability box
   std::size_t start_tree = 0, goal_tree = 0;  ///< node counts
   std::size_t start_roots = 0, goal_roots = 0;
+  /// Start and goal states dropped before the search because no state of the other end is in their component.
+  std::size_t start_roots_dropped = 0, goal_roots_dropped = 0;
   std::uint64_t nn_queries = 0;
   InterpolationCounters interpolation;
   double time_total = 0.0, time_sampling = 0.0, time_nn = 0.0, time_extend = 0.0, time_connect = 0.0,
@@ -144,6 +153,12 @@ std::vector<int> representativeJoints(const BimanualSystem& sys);
 /// (x - 2 pi for x > 0, else x + 2 pi), each kept when the shifted joints stay within their limits. The copies
 /// are the same physical configurations (same validity); the original states keep their order at the front.
 void addJointRepresentatives(const BimanualSystem& sys, const std::vector<int>& joints, std::vector<VectorX>& states);
+
+/// Puts in front of `states` their copies with every bounded revolute joint whose range exceeds 2 pi read at
+/// the representative (x + 2 pi k within its limits) nearest that joint in `reference` (a configuration at
+/// the other end of the query), where that differs from the state. A configuration start fixes the readings
+/// the motion starts from: a pose goal's preimages read near them are the ones a short motion can reach.
+void alignJointRepresentatives(const BimanualSystem& sys, const VectorX& reference, std::vector<VectorX>& states);
 
 
 class RrtConnectPlanner {

@@ -93,6 +93,12 @@ class RobotModel {
   /// storage, no allocation). Columns of joints that do not move the link are zero.
   void jacobian(const Eigen::Ref<const VectorX>& q, Matrix6X& J, JacobianFrame frame = JacobianFrame::kSpatial,
                 int link = -1) const;
+  /// The rotation of link `link` in the base frame as a unit quaternion that is continuous in the joint values
+  /// read as real numbers (half-angle products along the chain): it covers forwardKinematics(q, link).linear()
+  /// and changes sign under a 2 pi turn of any one revolute joint that moves the link. Along any continuous
+  /// motion it is continuous, so its sign relative to another arm's is an invariant of a closed chain
+  /// (engine/components.hpp).
+  [[nodiscard]] Eigen::Quaterniond rotationLift(const Eigen::Ref<const VectorX>& q, int link) const;
   /// Tip pose and tip Jacobian from one pass (the IK inner loop uses this).
   void forwardKinematicsAndJacobian(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d& X_BT, Matrix6X& J,
                                     JacobianFrame frame) const;
