@@ -107,7 +107,8 @@ TEST_CASE("the acceptance accepts a trajectory only when the motion between its 
   AcceptanceSettings a;
   a.limit_tolerance = 1e9;
   a.velocity_consistency = a.acceleration_consistency = 1e9;
-  a.clearance = 0.0005;
+  // Below what post-processing leaves (route search and the shortcuts keep 2 mm, a repaired step 0.3 mm).
+  a.clearance = 0.0001;
   TrajectoryVerifier verifier(sys, a);
   int refused = 0, accepted = 0;
   for (int stride : {1, 5, 20, 60, 150}) {

@@ -849,6 +849,7 @@ TEST_CASE("a time limit beyond the clock's range is cut to a finite deadline ins
   PlannerSettings s;
   s.time_limit = 1e300;
   s.max_iterations = 3;
+  s.component_check = false;  // its ends are in different components: the search must run for the deadline to matter
   RrtConnectPlanner planner(p.system, s);
   const PlanResult r = planner.plan(Endpoint::configuration(toVector(q["start"]["left"]), toVector(q["start"]["right"])),
                                     Endpoint::configuration(toVector(q["goal"]["left"]), toVector(q["goal"]["right"])));

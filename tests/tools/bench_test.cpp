@@ -298,8 +298,8 @@ TEST_CASE("bench merge of the shards gives the unsharded run's JSON results and 
   const nlohmann::json shard0 = readJson(s0 + "/r.json"), shard1 = readJson(s1 + "/r.json");
   CHECK(b.at("shard") == "0/1");
   CHECK(b.at("merged_from") == nlohmann::json::array({"0/2", "1/2"}));
-  for (const char* key : {"benchmark", "quick", "time_limit_s", "from_poses", "simplify", "route_search", "deterministic",
-                          "preimages", "clearance_m", "shard"})
+  for (const char* key : {"benchmark", "quick", "time_limit_s", "from_poses", "ends", "simplify", "route_search",
+                          "deterministic", "preimages", "clearance_m", "component_check", "shard"})
     CHECK(a.at(key) == b.at(key));
   REQUIRE(a.at("cells").size() == 2);
   REQUIRE(b.at("cells").size() == 2);
@@ -372,4 +372,30 @@ TEST_CASE("bench merge of the shards gives the unsharded run's JSON results and 
       }
     }
   }
+}
+
+TEST_CASE("queries proven infeasible are counted apart and left out of the success rates and the floors") {
+  const std::string d = tempDir("infeasible");
+  // ur5/none/T2's first three recorded configuration pairs all lie in opposite lift classes (components.hpp):
+  // answered before any search, so a 60 s limit costs nothing; with the floor at 100 % the run still passes.
+  REQUIRE(runBench("--quick --from-configurations --only ur5/none/T2 --time-limit 60 --min-cell-success 1 --json " + d +
+                       "/r.json",
+                   d) == 0);
+  const nlohmann::json r = readJson(d + "/r.json");
+  CHECK(r.at("ends") == "configurations");
+  const auto& cell = r.at("cells").at(0);
+  CHECK(cell.at("n") == 3);
+  CHECK(cell.at("infeasible") == 3);
+  CHECK(cell.at("psr").is_null());
+  for (const auto& run : cell.at("runs")) {
+    CHECK(run.at("outcome") == "infeasible");
+    CHECK(run.at("t_plan_s").get<double>() < 30.0);  // not a timeout (generous: sanitizer builds)
+  }
+  CHECK(readFile(d + "/out.txt").find("| ur5 | T2 | none | **duet** | 3 | 3 |") != std::string::npos);
+  // The same starts to the goal poses: the preimages of the start's class are reachable, nothing is infeasible.
+  REQUIRE(runBench("--quick --configuration-to-pose --only ur5/none/T2 --time-limit 60 --json " + d + "/c2p.json", d) == 0);
+  const nlohmann::json c2p = readJson(d + "/c2p.json");
+  CHECK(c2p.at("ends") == "configuration-to-pose");
+  CHECK(c2p.at("cells").at(0).at("infeasible") == 0);
+  CHECK(c2p.at("cells").at(0).at("verified") == 3);
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "../../tools/duet/query.hpp"
+#include "duet/engine/components.hpp"
 #include "test_paths.hpp"
 
 using namespace duet;
@@ -411,11 +412,17 @@ TEST_CASE("duet plan --format ros2 writes one JointTrajectory per arm with the s
   CHECK_THAT(f.header, Catch::Contains("sparse"));
   CHECK_THAT(f.header, Catch::Contains("Between points only the dense samples were verified"));
   CHECK_THAT(f.header, Catch::Contains("not checked"));
+  // Compared with this run's own dense samples: two runs agree bit for bit only while no wall-clock cap
+  // binds, and under a sanitizer build the shortcut cap does.
+  std::ifstream sjin(sdir + "/trajectory.json");
+  const nlohmann::json sj = nlohmann::json::parse(sjin);
+  const auto& stime = sj.at("time");
+  const auto& spos = sj.at("positions");
   const auto& pts = f.msg.at("points");
-  const double duration = time.back().get<double>() - time.front().get<double>();
+  const double duration = stime.back().get<double>() - stime.front().get<double>();
   CHECK(static_cast<double>(pts.size()) >= std::floor(duration * 20.0));
   CHECK(static_cast<double>(pts.size()) <= std::ceil(duration * 20.0) + 1.0);
-  CHECK(pts.size() < time.size() / 10);
+  CHECK(pts.size() < stime.size() / 10);
   CHECK(rosTime(pts.back().at("time_from_start")) == Approx(duration).margin(1e-9));
   std::size_t k = 0;
   double last = -1.0;
@@ -423,9 +430,9 @@ TEST_CASE("duet plan --format ros2 writes one JointTrajectory per arm with the s
     const double t = rosTime(p.at("time_from_start"));
     REQUIRE(t > last);
     last = t;
-    while (k < time.size() && std::abs(time[k].get<double>() - time[0].get<double>() - t) > 0.6e-9) ++k;
-    REQUIRE(k < time.size());  // the point is at a sample time ...
-    for (std::size_t i = 0; i < 7; ++i) REQUIRE(p.at("positions")[i].get<double>() == pos[k][i].get<double>());  // ... and is it
+    while (k < stime.size() && std::abs(stime[k].get<double>() - stime[0].get<double>() - t) > 0.6e-9) ++k;
+    REQUIRE(k < stime.size());  // the point is at a sample time ...
+    for (std::size_t i = 0; i < 7; ++i) REQUIRE(p.at("positions")[i].get<double>() == spos[k][i].get<double>());  // ... and is it
   }
 }
 
@@ -498,4 +505,77 @@ TEST_CASE("ROS 2 durations carry whole seconds and nanoseconds below one second"
   CHECK(rosDuration(1.9999999999).nanosec == 0u);
   CHECK(rosDuration(3.0000000004).nanosec == 0u);
   CHECK(rosDuration(3.0000000006).nanosec == 1u);
+}
+
+TEST_CASE("duet plan of configurations in different components says no motion exists, at once, and exits 1") {
+  // The first UR5 query of the committed set whose start and goal readings lie in opposite lift classes.
+  std::ifstream in(test::robotsPath("queries/platforms.json"));
+  const nlohmann::json set = nlohmann::json::parse(in);
+  const std::string dir = tempDir("disconnected");
+  std::string file;
+  for (const nlohmann::json& cell : set.at("cells")) {
+    if (cell.at("platform") != "ur5" || !file.empty()) continue;
+    for (const nlohmann::json& q : cell.at("queries")) {
+      nlohmann::json j = {{"setup", cell.at("setup")}, {"scene", cell.at("scene")}, {"constraint", cell.at("constraint")},
+                          {"start", {{"left", q.at("start").at("left")}, {"right", q.at("start").at("right")}}},
+                          {"goal", {{"left", q.at("goal").at("left")}, {"right", q.at("goal").at("right")}}},
+                          {"options", {{"time_limit", 60}}}};
+      const std::string f = writeQuery(dir, "q.json", j);
+      auto parsed = parseQuery(f, robotsDir());
+      REQUIRE(parsed.ok());
+      auto p = makeProblem(parsed.value());
+      REQUIRE(p.ok());
+      const BimanualSystem& sys = *p.value().system;
+      const LiftClass lift(sys);
+      const EndpointSpec& s = parsed.value().start;
+      const EndpointSpec& g = parsed.value().goal;
+      if (lift.compare(sys.fromLeftRight(s.left, s.right), sys.fromLeftRight(g.left, g.right)) == -1) {
+        file = f;
+        break;
+      }
+    }
+  }
+  REQUIRE(!file.empty());
+  std::ostringstream out, err;
+  // A 60 s limit: only the proof answers at once (a search would run to the limit).
+  REQUIRE(runPlan(file, PlanOptions{dir, false, "", true}, robotsDir(), out, err) == kExitFailure);
+  INFO(out.str() << err.str());
+  CHECK_THAT(err.str(), Catch::Contains("no motion exists"));
+  CHECK_THAT(err.str(), Catch::Contains("connected component"));
+  CHECK_THAT(out.str(), Catch::Contains("start and goal disconnected"));
+}
+
+TEST_CASE("duet plan's defaults give the iiwa shelves queries the path quality of the benchmark's settings") {
+  // The committed queries as a user runs them (no options but the seed) against `duet bench iiwa-shelves`'s
+  // settings (route search, Cohn et al.'s 8-D cost) over three seeds: the default is within 10 % of their
+  // median C-space length (it minimises that length itself, so it is usually shorter).
+  for (const char* name : {"iiwa_top_middle", "iiwa_middle_bottom", "iiwa_bottom_top"}) {
+    INFO(name);
+    auto q = parseQuery(test::robotsPath(std::string("queries/") + name + ".json"), robotsDir());
+    REQUIRE(q.ok());
+    auto p = makeProblem(q.value());
+    REQUIRE(p.ok());
+    const Problem& problem = p.value();
+    const auto run = [&](const Query& query) {
+      PipelineSettings s = makeSettings(query);
+      s.shortcut_time_limit = s.repair_time_limit = s.route.time_limit = 1e6;  // work budgets only (sanitizer builds)
+      Pipeline pipe(problem, s);
+      const PipelineResult r = pipe.run(makeEndpoint(query.start), makeEndpoint(query.goal));
+      INFO(to_string(r.status) << " " << r.message);
+      REQUIRE(r.status == PipelineStatus::kVerified);
+      return r.length;
+    };
+    REQUIRE(q.value().route_search);  // the default
+    const double by_default = run(q.value());
+    std::vector<double> bench;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      Query b = q.value();
+      b.seed = seed;
+      b.route_search = true;
+      b.cost = PathCost::kArmAngle;
+      bench.push_back(run(b));
+    }
+    std::sort(bench.begin(), bench.end());
+    CHECK(by_default <= 1.1 * bench[1]);
+  }
 }

@@ -147,7 +147,8 @@ nlohmann::json mergeJson(std::vector<JsonShard> shards) {
   // Settings that every shard of one run shares.
   for (const JsonShard& s : shards) {
     for (const char* key :
-         {"quick", "time_limit_s", "from_poses", "simplify", "route_search", "deterministic", "preimages", "clearance_m"}) {
+         {"quick", "time_limit_s", "from_poses", "ends", "simplify", "route_search", "deterministic", "preimages", "clearance_m",
+          "component_check"}) {
       const nlohmann::json a = first.j.value(key, nlohmann::json()), b = s.j.value(key, nlohmann::json());
       if (a != b)
         fail(s.file + ": " + key + ": differs from " + first.file + " (value '" + b.dump() + "' there '" + a.dump() +

@@ -29,7 +29,11 @@ struct PlatformBenchOptions {
   int threads = 1;
   int shard_index = 0, shard_count = 1;
   double time_limit = 120.0;
-  bool from_poses = true;  // the paper plans from poses (N preimages): configurations may sit on unjoinable branches
+  /// Which recorded ends a query plans between: both leader tool poses (the paper's Table II, N preimages each),
+  /// both configurations, or the start configuration to the goal pose (a controller's case: it starts from the
+  /// arms' readings).
+  enum class Ends { kPoses, kConfigurations, kConfigurationToPose };
+  Ends ends = Ends::kPoses;
   int preimages = 64;
   std::string json_file;
   std::string queries_file;  ///< "" = robots/queries/platforms.json
@@ -41,11 +45,16 @@ struct PlatformBenchOptions {
   bool no_simplify = false;       ///< duet (and the baseline's pipeline) with simplification off
   bool deterministic = false;     ///< shortcutting bounded by its attempt count only (no wall-clock budget)
   bool route_search = false;      ///< route search in duet's pipeline (not the baseline's); C-space cost
+  /// The planner's component check (PlannerSettings::component_check) off: every query searches until its time
+  /// limit, to test the queries the check proves infeasible against a search.
+  bool no_component_check = false;
   std::string ompl_log_dir;       ///< "" or a directory for OMPL benchmark logs (one file per cell)
   double clearance = -1.0;        ///< m kept along every motion; < 0 = the library's default
   std::string trajectories_dir;   ///< "" or a directory for the CSV of every verified duet run
 };
 int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_dir);
+/// "poses", "configurations", "configuration-to-pose".
+const char* to_string(PlatformBenchOptions::Ends e);
 
 /// Options of `duet bench merge`: the outputs of the shards of one `bench platforms` run (`--shard i/n`, every
 /// i of one n) merged into the outputs of one unsharded run.
@@ -64,6 +73,10 @@ struct GenQueriesOptions {
   double min_joint_distance = 1.0;  ///< rad, 2-norm of the leader's wrapped difference
   double min_tool_distance = 0.2;   ///< m
   std::string out_file;             ///< "" = robots/queries/platforms.json
+  /// Record the configurations as drawn, uniformly over the joints' full ranges (the UR5's +-2 pi: a stress
+  /// draw). By default each revolute joint is recorded as a controller reads it, at its representative in
+  /// [-pi, pi] where that is within its limits (the same physical state, so the same poses and validity).
+  bool full_range = false;
 };
 int genQueries(const GenQueriesOptions& opt, const std::string& robots_dir);
 

@@ -106,9 +106,15 @@ int main(int argc, char** argv) {
   b_plat->add_option("--threads", plat.threads, "queries in parallel")->capture_default_str()->check(CLI::PositiveNumber);
   b_plat->add_option("--shard", shard, "i/n: every n-th query starting at i");
   b_plat->add_option("--time-limit", plat.time_limit, "planning time limit per query [s]")->capture_default_str();
-  b_plat->add_flag("--from-poses,!--from-configurations", plat.from_poses,
-                   "plan from the recorded leader tool poses (default) or from the recorded configurations");
-  b_plat->add_option("--preimages", plat.preimages, "preimages per pose with --from-poses")->capture_default_str();
+  bool ends_poses = false, ends_configurations = false, ends_configuration_to_pose = false;
+  auto* f_poses = b_plat->add_flag("--from-poses", ends_poses, "plan between the recorded leader tool poses (default)");
+  auto* f_configurations =
+      b_plat->add_flag("--from-configurations", ends_configurations, "plan between the recorded configurations");
+  auto* f_c2p = b_plat->add_flag("--configuration-to-pose", ends_configuration_to_pose,
+                                 "plan from the recorded start configuration to the recorded goal pose (a controller's case)");
+  f_poses->excludes(f_configurations)->excludes(f_c2p);
+  f_configurations->excludes(f_c2p);
+  b_plat->add_option("--preimages", plat.preimages, "preimages per pose endpoint")->capture_default_str();
   b_plat->add_option("--json", plat.json_file, "write the results as JSON");
   b_plat->add_option("--queries", plat.queries_file, "query set (default robots/queries/platforms.json)");
   b_plat->add_option("--only", plat.only, "only cells whose 'platform/scene/constraint' contains this (a comma-separated list: any of them)");
@@ -120,6 +126,8 @@ int main(int argc, char** argv) {
   b_plat->add_flag("--no-simplify", plat.no_simplify, "simplification off for every row");
   b_plat->add_flag("--route-search", plat.route_search,
                    "route search in duet's pipeline (C-space cost; the naive baseline keeps the paper's pipeline)");
+  b_plat->add_flag("--no-component-check", plat.no_component_check,
+                   "search even where the start and goal are proven disconnected (to test the proof against a search)");
   b_plat->add_flag("--deterministic", plat.deterministic,
                    "no wall-clock budget for shortcutting: results independent of load and thread count");
   b_plat->add_option("--clearance", plat.clearance, "m every configuration of the motion keeps (default 0: no contact, proven between samples)")
@@ -139,6 +147,9 @@ int main(int argc, char** argv) {
   g->add_option("--out", gen.out_file, "output file (default robots/queries/platforms.json)");
   g->add_option("--none-count", gen.none_count, "queries per obstacle-free cell")->capture_default_str();
   g->add_option("--obstacle-count", gen.obstacle_count, "queries per obstacle cell")->capture_default_str();
+  g->add_flag("--full-range", gen.full_range,
+              "record configurations as drawn over the joints' full ranges (stress draw; default: as a controller "
+              "reads them, bounded revolute joints in [-pi, pi] where the limits allow)");
 
   if (const std::string error = checkSubcommands(app, argc, argv); !error.empty()) {
     std::cerr << "duet: " << error << "\n";
@@ -190,6 +201,8 @@ int main(int argc, char** argv) {
         return kExitBadInput;
       }
     }
+    if (ends_configurations) plat.ends = PlatformBenchOptions::Ends::kConfigurations;
+    if (ends_configuration_to_pose) plat.ends = PlatformBenchOptions::Ends::kConfigurationToPose;
     return benchPlatforms(plat, robots);
   }
   if (b_merge->parsed()) return benchMerge(merge, robots);

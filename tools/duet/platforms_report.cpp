@@ -75,15 +75,24 @@ const char* rowTitle(const std::string& row) {
 void summarizePlatforms(nlohmann::json& result) {
   std::vector<std::pair<double, double>> pipe, length;  // (simplified, not simplified) per paired query
   for (nlohmann::json& cell : result.at("cells")) {
+    // The queries duet proved infeasible (no start and goal state in one component): the same queries in every
+    // row, left out of every row's success rate.
+    std::vector<int> infeasible;
+    for (const nlohmann::json& run : cell.at("runs"))
+      if (run.at("outcome") == "infeasible") infeasible.push_back(run.at("query").get<int>());
     for (const char* row : kPlatformRows) {
       nlohmann::json* r = platformRow(cell, row);
       if (!r) continue;
       const nlohmann::json& runs = r->at("runs");
-      int n = 0, ok = 0;
+      int n = 0, ok = 0, proven = 0;
       std::vector<double> t_plan, len, t_pipe;
       std::map<std::string, int> failures;
       for (const nlohmann::json& run : runs) {
         ++n;
+        if (std::find(infeasible.begin(), infeasible.end(), run.at("query").get<int>()) != infeasible.end()) {
+          ++proven;
+          continue;
+        }
         if (run.contains("failure")) ++failures[run.at("failure").get<std::string>()];
         if (!verified(run)) continue;
         ++ok;
@@ -92,8 +101,9 @@ void summarizePlatforms(nlohmann::json& result) {
         t_pipe.push_back(value(run, "t_pipe_s"));
       }
       (*r)["n"] = n;
+      (*r)["infeasible"] = proven;
       (*r)["verified"] = ok;
-      (*r)["psr"] = num(n ? 100.0 * ok / n : std::nan(""));
+      (*r)["psr"] = num(n > proven ? 100.0 * ok / (n - proven) : std::nan(""));
       (*r)["t_plan_mean_s"] = num(mean(t_plan));
       (*r)["t_plan_median_s"] = num(median(t_plan));
       (*r)["length_mean"] = num(mean(len));
@@ -134,12 +144,12 @@ void printPlatformsReport(const nlohmann::json& result, const Expected<nlohmann:
   const bool simplify = result.value("simplify", true);
   out << "## platforms (Table II layout)" << (result.value("quick", false) ? " --quick (3 queries per cell)" : "")
       << ", time limit " << result.at("time_limit_s").get<double>() << " s, "
-      << (result.value("from_poses", true) ? "from poses" : "from configurations") << header
+      << "ends: " << result.value("ends", result.value("from_poses", true) ? "poses" : "configurations") << header
       << (simplify ? "" : ", simplification off") << (result.value("route_search", false) ? ", route search on (duet rows)" : "")
       << "\n\nmachine: " << result.value("machine", std::string("unknown machine")) << "\n\n";
-  out << "| platform | T | scene | planner | n | PSR % | t_plan mean [s] | t_plan median | length mean | t_pipe mean | "
-         "t_pipe median | t_pipe p95 | paper PSR | paper t_plan | paper length | paper t_pipe |\n";
-  out << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  out << "| platform | T | scene | planner | n | proven infeasible | PSR % | t_plan mean [s] | t_plan median | length mean | "
+         "t_pipe mean | t_pipe median | t_pipe p95 | paper PSR | paper t_plan | paper length | paper t_pipe |\n";
+  out << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   int total_ok = 0, total = 0;
   bool baseline = false;
   for (const nlohmann::json& cell : result.at("cells")) {
@@ -160,12 +170,12 @@ void printPlatformsReport(const nlohmann::json& result, const Expected<nlohmann:
         }
       }
       out << "| " << platform << " | " << constraint << " | " << scene << " | " << rowTitle(name) << " | "
-          << r->at("n").get<int>() << " | " << fmtJson(r->at("psr"), 1) << " | " << fmtJson(r->at("t_plan_mean_s"), 3)
+          << r->at("n").get<int>() << " | " << r->value("infeasible", 0) << " | " << fmtJson(r->at("psr"), 1) << " | " << fmtJson(r->at("t_plan_mean_s"), 3)
           << " | " << fmtJson(r->at("t_plan_median_s"), 3) << " | " << fmtJson(r->at("length_mean"), 1) << " | "
           << fmtJson(r->at("t_pipe_mean_s"), 3) << " | " << fmtJson(r->at("t_pipe_median_s"), 3) << " | "
           << fmtJson(r->at("t_pipe_p95_s"), 3) << " | " << paper_cols << " |\n";
       if (name == "duet") {
-        total += r->at("n").get<int>();
+        total += r->at("n").get<int>() - r->value("infeasible", 0);
         total_ok += r->at("verified").get<int>();
       }
     }
@@ -193,7 +203,7 @@ void printPlatformsReport(const nlohmann::json& result, const Expected<nlohmann:
         << " queries verified by both: mean t_pipe " << (dp >= 0 ? "+" : "") << fmt(dp, 1) << " %, mean length "
         << (dl >= 0 ? "+" : "") << fmt(dl, 1) << " % (paper: -20 % t_pipe, +32 % length)\n";
   }
-  out << "\noverall duet verified " << total_ok << "/" << total << "\n";
+  out << "\noverall duet verified " << total_ok << "/" << total << " (queries proven infeasible left out)\n";
 }
 
 }  // namespace duet::cli

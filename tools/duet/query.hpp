@@ -58,7 +58,7 @@ struct Query {
   std::optional<Arm> leader;
   bool simplify = true;
   bool tighten = false;  ///< simplification by path tightening instead of random shortcuts
-  bool route_search = false;  ///< route search before simplification (joint sampler only)
+  bool route_search = true;  ///< route search before simplification (joint sampler only; the library's default)
   PathCost cost = PathCost::kCSpace;  ///< the length route search and shortcutting minimise
   double control_rate = kDefaultControlRate;  ///< Hz
   std::optional<double> clearance;  ///< m kept by every configuration of the motion (default: the library's)
@@ -147,6 +147,7 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
   const nlohmann::json& q = parsed.value();
   JsonReader rd(path);
   Query out;
+  bool route_search_given = false;  // options.route_search: true written in the file
   out.file = path;
   try {
     if (!q.is_object()) rd.fail("", q.dump().substr(0, 40), "a query must be a JSON object");
@@ -210,6 +211,7 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
           out.tighten = detail::boolean(rd, o, k, "options");
         } else if (k == "route_search") {
           out.route_search = detail::boolean(rd, o, k, "options");
+          route_search_given = out.route_search;
         } else if (k == "cost") {
           const std::string c = rd.string(o, k, "options");
           if (c == "c_space") out.cost = PathCost::kCSpace;
@@ -236,8 +238,10 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
     }
     if (out.orientation.enabled && out.sampler != SamplerMode::kCartesian)
       rd.fail("options.sampler", "joint", "an orientation constraint needs the cartesian sampler");
-    if (out.route_search && out.sampler != SamplerMode::kJoint)
+    // On by default where it applies; asked for explicitly with the Cartesian sampler, it is a contradiction.
+    if (route_search_given && out.sampler != SamplerMode::kJoint)
       rd.fail("options.route_search", "true", "route search needs the joint sampler (its edges do not hold an orientation)");
+    if (out.sampler != SamplerMode::kJoint) out.route_search = false;
   } catch (const JsonFieldError& e) {
     return e.error;
   } catch (const nlohmann::json::exception& e) {
@@ -395,6 +399,9 @@ inline int runPlan(const std::string& query_file, const PlanOptions& opt, const 
     const EndpointSpec& e = ps == PlanStatus::kNoStartPreimage ? query.start : query.goal;
     if (e.is_pose) err << "duet: " << query_file << ": " << detail::unreachableMessage(e, r.plan.message) << "\n";
   }
+  // Proven infeasible before the search: no motion exists, whatever the time limit (docs/engine.md, "Components").
+  if (r.status == PipelineStatus::kPlanningFailed && ps == PlanStatus::kDisconnected)
+    err << "duet: " << query_file << ": start -> goal: no motion exists: " << r.plan.message << "\n";
   if (const std::string m = detail::rateMessage(settings, r); !m.empty()) {
     r.message = m;
     err << "duet: " << query_file << ": options.control_rate: " << m << " (value '" << query.control_rate << "')\n";

@@ -31,9 +31,10 @@ struct PipelineSettings {
   bool tighten = false;
   /// Route search (route_search.hpp) on the planner's path before simplification: an informed lazy roadmap
   /// between its ends replaces it by a cheaper way around the obstacles, which shortcutting cannot reach.
-  /// Off by default: it costs a few hundred ms on the iiwa shelves (docs/engine.md, "Route search"). Joint
-  /// sampler only (ignored in Cartesian mode); its interpolation is the planner's.
-  bool route_search = false;
+  /// On by default, the result the benchmarks report: it costs a few hundred ms on the iiwa shelves and
+  /// halves the path there (docs/engine.md, "Route search"); its budget is `route.max_edge_checks`, its cap
+  /// `route.time_limit`. Joint sampler only (ignored in Cartesian mode); its interpolation is the planner's.
+  bool route_search = true;
   RouteSearchSettings route;  ///< its interpolation and cost are set from `planner` and `cost`
   /// Clearance (m) that post-processing keeps (route search, tightening, shortcuts, the segment check and its
   /// repairs): they validate on a copy of the collision world padded by this (Problem::route_system, or one the
