@@ -138,7 +138,8 @@ PipelineResult Pipeline::process(std::vector<VectorX> path, std::uint64_t seed) 
   // Post-processing keeps route_clearance where the ends allow it: its taut paths then leave the acceptance room
   // for the motion between samples.
   r.route_padded = paddedEnds(path);
-  if (settings_.route_search && settings_.planner.sampler == SamplerMode::kJoint) {
+  if (settings_.route_search && settings_.planner.sampler == SamplerMode::kJoint &&
+      (settings_.route_search_everywhere || routeSearchPays(sys))) {
     RouteSearchSettings rs = settings_.route;
     rs.interpolation = settings_.planner.interpolation;
     rs.interpolation.mode = PredictorMode::kJoint;

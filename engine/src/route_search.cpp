@@ -316,6 +316,8 @@ struct Edge {
 
 }  // namespace
 
+bool routeSearchPays(const BimanualSystem& sys) { return armAngleSolver(sys) != nullptr; }
+
 const char* to_string(PathCost c) {
   switch (c) {
     case PathCost::kCSpace: return "c_space";

@@ -618,7 +618,8 @@ int benchPlatforms(const PlatformBenchOptions& opt, const std::string& robots_di
       base.time_limit = opt.time_limit;
       base.preimages = opt.preimages;
       base.simplify = !opt.no_simplify;
-      base.route_search = opt.route_search;
+      base.route_search = opt.route_search;  // Table II: the paper's pipeline unless asked
+      base.route_search_everywhere = opt.route_search;
       auto p = makeProblem(base);
       if (!p.ok()) {
         std::cerr << "duet: " << p.error().describe() << "\n";

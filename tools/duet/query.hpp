@@ -59,6 +59,7 @@ struct Query {
   bool simplify = true;
   bool tighten = false;  ///< simplification by path tightening instead of random shortcuts
   bool route_search = true;  ///< route search before simplification (joint sampler only; the library's default)
+  bool route_search_everywhere = false;  ///< also where it is not measured to pay (options.route_search: true)
   PathCost cost = PathCost::kCSpace;  ///< the length route search and shortcutting minimise
   double control_rate = kDefaultControlRate;  ///< Hz
   std::optional<double> clearance;  ///< m kept by every configuration of the motion (default: the library's)
@@ -212,6 +213,7 @@ inline Expected<Query> parseQuery(const std::string& path, const std::string& ro
         } else if (k == "route_search") {
           out.route_search = detail::boolean(rd, o, k, "options");
           route_search_given = out.route_search;
+          out.route_search_everywhere = out.route_search;  // asked for: on whatever the robots
         } else if (k == "cost") {
           const std::string c = rd.string(o, k, "options");
           if (c == "c_space") out.cost = PathCost::kCSpace;
@@ -303,6 +305,7 @@ inline PipelineSettings makeSettings(const Query& q) {
   s.simplify = q.simplify;
   s.tighten = q.tighten;
   s.route_search = q.route_search;
+  s.route_search_everywhere = q.route_search_everywhere;
   s.cost = q.cost;
   s.control_rate = q.control_rate;
   if (q.clearance) s.acceptance.clearance = *q.clearance;

@@ -31,10 +31,15 @@ struct PipelineSettings {
   bool tighten = false;
   /// Route search (route_search.hpp) on the planner's path before simplification: an informed lazy roadmap
   /// between its ends replaces it by a cheaper way around the obstacles, which shortcutting cannot reach.
-  /// On by default, the result the benchmarks report: it costs a few hundred ms on the iiwa shelves and
-  /// halves the path there (docs/engine.md, "Route search"); its budget is `route.max_edge_checks`, its cap
-  /// `route.time_limit`. Joint sampler only (ignored in Cartesian mode); its interpolation is the planner's.
+  /// On by default where it pays (route_search_everywhere), the result the benchmarks report; its budget is
+  /// `route.max_edge_checks`, its cap `route.time_limit`. Joint sampler only (ignored in Cartesian mode); its
+  /// interpolation is the planner's.
   bool route_search = true;
+  /// Route search also on systems where it was not measured to pay. Off: it runs only where the follower has
+  /// the analytic arm-angle IK (the iiwa, routeSearchPays): on the shelves it costs 0.4-0.6 s and shortens
+  /// the trajectories 10-35 %; on the UR5 and Gen3 pose queries it cost 1-6 s per query for trajectories 8 %
+  /// shorter on average, half of them longer (docs/engine.md, "Route search").
+  bool route_search_everywhere = false;
   RouteSearchSettings route;  ///< its interpolation and cost are set from `planner` and `cost`
   /// Clearance (m) that post-processing keeps (route search, tightening, shortcuts, the segment check and its
   /// repairs): they validate on a copy of the collision world padded by this (Problem::route_system, or one the

@@ -55,6 +55,10 @@ class CostMeter {
   const IiwaIkSolver* iiwa_;  // null: C-space
 };
 
+/// True where route search was measured to pay for its time by default (PipelineSettings::route_search_everywhere):
+/// the follower has the analytic iiwa solver, whose arm angle gives route search its 8-D chart.
+bool routeSearchPays(const BimanualSystem& sys);
+
 /// Length of `path` under `cost` (kArmAngle falls back to kCSpace where the follower has no arm angle).
 double pathCost(const BimanualSystem& sys, const std::vector<VectorX>& path, PathCost cost);
 
