@@ -21,7 +21,20 @@ foreach(module kinematics collision trajectory engine tools)
   add_executable(duet_tests_${module} ${test_srcs})
   target_link_libraries(duet_tests_${module} PRIVATE duet_test_support ${lib} nlohmann_json::nlohmann_json)
   duet_set_warnings(duet_tests_${module})
-  add_test(NAME ${module} COMMAND duet_tests_${module})
+  if(module STREQUAL "engine")
+    # Two ctest entries of about equal length (by source file), so that a parallel ctest (CI's 2 cores, the
+    # sanitizer builds above all) runs them side by side; hidden tests ([.]) stay out of both.
+    set(planning "[#planner_test]~[.],[#route_search_test]~[.],[#path_tightening_test]~[.]")
+    add_test(NAME engine_planning COMMAND duet_tests_${module} "-#" "${planning}")
+    add_test(NAME engine COMMAND duet_tests_${module} "-#" "~[#planner_test]~[#route_search_test]~[#path_tightening_test]~[.]")
+  elseif(module STREQUAL "tools")
+    # Path-quality comparisons (many full pipelines, nothing a sanitizer learns more from) are their own ctest
+    # entry, which tools/sanitize.sh leaves out.
+    add_test(NAME ${module} COMMAND duet_tests_${module} "~[quality]")
+    add_test(NAME ${module}_quality COMMAND duet_tests_${module} "[quality]")
+  else()
+    add_test(NAME ${module} COMMAND duet_tests_${module})
+  endif()
 endforeach()
 # The tools tests run the built duet program.
 if(TARGET duet_tests_tools AND TARGET duet_cli)

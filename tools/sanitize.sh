@@ -34,8 +34,9 @@ run_asan() {
   cmake --build "$b" --target "${test_targets[@]}" -j "$jobs"
   # consumer_build installs and builds an outside project (a packaging check, nothing to instrument);
   # the viewer browser tests are JavaScript in Chromium and bench_track a Python script over an uninstrumented
-  # probe (nothing to instrument; viewer_demo_plan, which runs the instrumented duet program, stays).
-  ctest --test-dir "$b" --output-on-failure -j "$jobs" -E '^(consumer_build|bench_track|viewer_browser|viewer_.*_browser)$'
+  # probe (nothing to instrument; viewer_demo_plan, which runs the instrumented duet program, stays);
+  # tools_quality compares path lengths over many full pipelines (the same code paths as the tools suite).
+  ctest --test-dir "$b" --output-on-failure -j "$jobs" -E '^(consumer_build|bench_track|tools_quality|viewer_browser|viewer_.*_browser)$'
   echo "sanitize: asan+ubsan passed in $(( $(stamp) - t0 )) s"
 }
 

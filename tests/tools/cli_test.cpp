@@ -545,7 +545,7 @@ TEST_CASE("duet plan of configurations in different components says no motion ex
   CHECK_THAT(out.str(), Catch::Contains("start and goal disconnected"));
 }
 
-TEST_CASE("duet plan's defaults give the iiwa shelves queries the path quality of the benchmark's settings") {
+TEST_CASE("duet plan's defaults give the iiwa shelves queries the path quality of the benchmark's settings", "[quality]") {
   // The committed queries as a user runs them (no options but the seed) against `duet bench iiwa-shelves`'s
   // settings (route search, Cohn et al.'s 8-D cost) over three seeds: the default is within 10 % of their
   // median C-space length (it minimises that length itself, so it is usually shorter).
