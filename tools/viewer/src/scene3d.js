@@ -10,6 +10,7 @@ import {
   DirectionalLight,
   DoubleSide,
   Float32BufferAttribute,
+  FrontSide,
   GridHelper,
   Group,
   HemisphereLight,
@@ -120,7 +121,7 @@ export class SceneView {
         transparent: st.opacity < 1,
         opacity: st.opacity,
         depthWrite: st.opacity >= 1,
-        side: st.opacity < 1 ? DoubleSide : undefined,
+        side: st.opacity < 1 ? DoubleSide : FrontSide,
       });
     }
 
