@@ -222,6 +222,8 @@ function start(raw) {
   $('loop').addEventListener('change', (e) => (state.loop = e.target.checked));
   $('show-paths').addEventListener('change', (e) => scene && scene.setPathsVisible(e.target.checked));
   $('show-scene').addEventListener('change', (e) => scene && scene.setSceneVisible(e.target.checked));
+  $('frame').addEventListener('click', () => scene && scene.frameAll());
+  $('frame').hidden = !scene;
   $('fit-limits').addEventListener('change', (e) => Object.values(plots).forEach((p) => p.setIncludeLimits(e.target.checked)));
   if (!data.bodies.some((b) => b.group === 'scene')) $('show-scene').parentElement.hidden = true;
   if (!Object.keys(data.ee_paths).length) $('show-paths').parentElement.hidden = true;
@@ -241,6 +243,8 @@ function start(raw) {
       setTime(data.t0);
     } else if (e.key === 'End') {
       setTime(data.t1);
+    } else if ((e.key === 'f' || e.key === 'F') && !e.ctrlKey && !e.metaKey && !e.altKey && scene) {
+      scene.frameAll();
     }
   });
 
@@ -298,6 +302,8 @@ function start(raw) {
     plotNames: () => Object.keys(plots),
     bodyNames: () => data.bodies.map((b) => b.name),
     bodyPosition: (name) => (scene ? scene.bodyPosition(name) : dataBodyPosition(name)),
+    camera: () => (scene ? scene.cameraState() : null),
+    frame: () => scene && scene.frameAll(),
     warnings: () => data.warnings.slice(),
   };
 }

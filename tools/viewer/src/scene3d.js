@@ -14,6 +14,7 @@ import {
   GridHelper,
   Group,
   HemisphereLight,
+  Matrix4,
   Mesh,
   MeshStandardMaterial,
   Object3D,
@@ -48,6 +49,12 @@ function pathColor(arm, leaderArm) {
   }
   return arm === 'left' ? 0xff9f5a : arm === 'right' ? 0x5fb0ff : 0xd0d0d0;
 }
+
+/** Framing (frameAll): the direction from the target to the camera, the fraction of the view's width
+ * and height the swept points may fill, and how many frames are sampled for them. */
+const kViewDirection = new Vector3(1.5, -0.9, 0.9);
+const kFill = 0.8;
+const kFrameSamples = 64;
 
 Object3D.DEFAULT_UP.set(0, 0, 1);
 
@@ -160,14 +167,23 @@ export class SceneView {
 
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = false;
-    this.controls.addEventListener('change', () => this.requestRender());
+    // A change between the controls' start and end is the user's (rotate, pan, zoom); from then on a
+    // resize keeps the camera, until frameAll() (the frame button, key F) frames the motion again.
+    this.userMoved = false;
+    let interacting = false;
+    this.controls.addEventListener('start', () => (interacting = true));
+    this.controls.addEventListener('end', () => (interacting = false));
+    this.controls.addEventListener('change', () => {
+      if (interacting) this.userMoved = true;
+      this.requestRender();
+    });
 
     this.tmpA = new Quaternion();
     this.tmpB = new Quaternion();
     this.needsRender = true;
     this.setTime(data.t0);
-    this.frameAll();
 
+    // resize() frames the motion (the camera has not been moved yet).
     this.resizeObserver = new ResizeObserver(() => this.resize());
     this.resizeObserver.observe(container);
     this.resize();
@@ -230,39 +246,107 @@ export class SceneView {
     this.requestRender();
   }
 
-  /** Points the camera at everything (bodies over all frames and the paths). */
-  frameAll() {
-    const box = new Box3();
-    const { frames } = this.data;
+  /**
+   * Points on everything the motion sweeps: the corners of each moving body's shape bounds (arms,
+   * grippers, held object) at up to kFrameSamples frames spread over the whole trajectory, and the
+   * end-effector paths. Scene obstacles are left out: a table or a wall would otherwise set the scale.
+   * Without moving bodies, the points of all bodies.
+   */
+  sweptPoints() {
+    const { frames, bodies } = this.data;
     const nf = frames.time.length;
-    const samples = nf === 0 ? [null] : [0, Math.floor(nf / 2), nf - 1];
+    const count = Math.min(nf, kFrameSamples);
+    const samples = nf === 0 ? [null] : [...new Set(Array.from({ length: count }, (_, k) => Math.round((k * (nf - 1)) / Math.max(count - 1, 1))))];
+    const moving = bodies.some((b) => b.group !== 'scene');
+    const objects = this.bodyObjects.filter((o) => !moving || o.userData.group !== 'scene');
     const saveT = this.currentT;
+    const points = [];
+    const corner = new Vector3();
     for (const f of samples) {
       if (f !== null) this.setTime(frames.time[f]);
-      this.bodyObjects.forEach((o) => box.expandByObject(o));
+      for (const o of objects) {
+        o.updateMatrixWorld(true);
+        o.traverse((m) => {
+          if (!m.isMesh) return;
+          if (!m.geometry.boundingBox) m.geometry.computeBoundingBox();
+          const { min, max } = m.geometry.boundingBox;
+          for (let c = 0; c < 8; ++c) {
+            corner.set(c & 1 ? max.x : min.x, c & 2 ? max.y : min.y, c & 4 ? max.z : min.z);
+            points.push(corner.clone().applyMatrix4(m.matrixWorld));
+          }
+        });
+      }
     }
     if (saveT !== undefined) this.setTime(saveT);
-    this.paths.children.forEach((l) => {
-      l.geometry.computeBoundingBox();
-      box.union(l.geometry.boundingBox);
-    });
-    if (box.isEmpty()) box.set(new Vector3(-1, -1, 0), new Vector3(1, 1, 1));
-    const sphere = box.getBoundingSphere(new Sphere());
-    const r = Math.max(sphere.radius, 0.1);
-    const c = sphere.center;
-    const d = r / Math.sin((this.camera.fov * Math.PI) / 360);
-    const dir = new Vector3(1.5, -0.9, 0.9).normalize();
-    this.camera.position.copy(c).addScaledVector(dir, d * 1.05);
-    this.camera.near = Math.max(d / 100, 0.001);
-    this.camera.far = d * 20;
+    for (const pts of Object.values(this.data.ee_paths)) for (const p of pts) points.push(new Vector3(p[0], p[1], p[2]));
+    return points;
+  }
+
+  /**
+   * Frames what the motion sweeps (sweptPoints): the camera looks along the fixed view direction and
+   * stands as close as it can while every point projects inside kFill of the view's width and of its
+   * height, centred; the tighter of the two is filled to kFill. Called on start, on resize while the
+   * user has not moved the camera, and by frame().
+   */
+  frameAll() {
+    if (!this.framePoints) this.framePoints = this.sweptPoints();
+    let points = this.framePoints;
+    if (points.length === 0) points = [new Vector3(-1, -1, 0), new Vector3(1, 1, 1)];
+    const box = new Box3().setFromPoints(points);
+    const c = box.getCenter(new Vector3());
+    const back = kViewDirection.clone().normalize(); // from the target towards the camera
+    const right = new Vector3().crossVectors(this.camera.up, back).normalize();
+    const up = new Vector3().crossVectors(back, right);
+    const ty = Math.tan((this.camera.fov * Math.PI) / 360);
+    const ky = kFill * ty;
+    const kx = kFill * ty * this.camera.aspect;
+    // In camera axes a point (x, y, z) relative to c, seen from distance d with the target shifted by
+    // (ox, oy), is inside the fraction iff |x - ox| <= kx (d - z) and |y - oy| <= ky (d - z). For each
+    // axis the smallest feasible d is (max(x + k z) - min(x - k z)) / 2k, with the offset midway.
+    const lim = { ax: -Infinity, bx: Infinity, ay: -Infinity, by: Infinity, z: -Infinity };
+    const q = new Vector3();
+    for (const p of points) {
+      q.subVectors(p, c);
+      const x = q.dot(right);
+      const y = q.dot(up);
+      const z = q.dot(back);
+      lim.ax = Math.max(lim.ax, x + kx * z);
+      lim.bx = Math.min(lim.bx, x - kx * z);
+      lim.ay = Math.max(lim.ay, y + ky * z);
+      lim.by = Math.min(lim.by, y - ky * z);
+      lim.z = Math.max(lim.z, z);
+    }
+    const radius = Math.max(box.getBoundingSphere(new Sphere()).radius, 0.1);
+    const d = Math.max((lim.ax - lim.bx) / (2 * kx), (lim.ay - lim.by) / (2 * ky), lim.z + 0.05 * radius);
+    const target = c.clone().addScaledVector(right, (lim.ax + lim.bx) / 2).addScaledVector(up, (lim.ay + lim.by) / 2);
+    this.camera.position.copy(target).addScaledVector(back, d);
+    this.camera.near = Math.max(Math.min(d / 100, (d - lim.z) / 2), 0.001);
+    this.camera.far = Math.max(d * 20, 10 * radius);
     this.camera.updateProjectionMatrix();
-    this.controls.target.copy(c);
+    this.controls.target.copy(target);
     this.controls.update();
+    this.userMoved = false;
     // Ground grid big enough for the scene, centred below it.
-    const size = Math.max(2, Math.ceil(4 * r));
+    const size = Math.max(2, Math.ceil(4 * radius));
     this.grid.scale.setScalar(size / 4);
     this.grid.position.set(Math.round(c.x), Math.round(c.y), Math.min(0, box.min.z));
     this.requestRender();
+  }
+
+  /** The camera for the test hook: view-projection matrix (column-major), viewport size in CSS px. */
+  cameraState() {
+    this.camera.updateMatrixWorld();
+    const m = new Matrix4().multiplyMatrices(this.camera.projectionMatrix, this.camera.matrixWorldInverse);
+    const p = this.camera.position;
+    const t = this.controls.target;
+    return {
+      viewProjection: m.elements.slice(),
+      position: [p.x, p.y, p.z],
+      target: [t.x, t.y, t.z],
+      width: this.container.clientWidth,
+      height: this.container.clientHeight,
+      userMoved: this.userMoved,
+    };
   }
 
   resize() {
@@ -274,6 +358,7 @@ export class SceneView {
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     for (const m of this.lineMaterials) m.resolution.set(w, h);
+    if (!this.userMoved) this.frameAll();
     this.requestRender();
   }
 

@@ -197,6 +197,107 @@ test('the page shows the trajectory it was exported with', { skip: !opts.traject
   for (const g of ['leader', 'follower', 'object']) assert.ok(groups.has(g), `bodies of group ${g}`);
 });
 
+// --- Data-side helpers: what the page should show, computed from the data itself. ---
+
+const kMovingGroups = ['leader', 'follower', 'gripper_leader', 'gripper_follower', 'object'];
+
+/** Everything the motion sweeps, as points: moving bodies' frame origins at every frame, the ee paths. */
+function sweptPoints() {
+  const pts = [];
+  data.bodies.forEach((body, b) => {
+    if (!kMovingGroups.includes(body.group)) return;
+    for (const row of data.frames.poses) if (row[b]) pts.push(row[b].slice(0, 3));
+  });
+  for (const path of Object.values(data.ee_paths || {})) pts.push(...path);
+  return pts;
+}
+
+/** Normalised device coordinates of the points through a column-major view-projection matrix. */
+function project(m, pts) {
+  return pts.map(([x, y, z]) => {
+    const w = m[3] * x + m[7] * y + m[11] * z + m[15];
+    return { x: (m[0] * x + m[4] * y + m[8] * z + m[12]) / w, y: (m[1] * x + m[5] * y + m[9] * z + m[13]) / w, w };
+  });
+}
+
+/** How the swept points sit in the view: all in front and inside, and the fraction of width / height. */
+async function framing(p = page) {
+  const cam = await p.evaluate(() => window.duetViewer.camera());
+  const ndc = project(cam.viewProjection, sweptPoints());
+  const xs = ndc.map((v) => v.x);
+  const ys = ndc.map((v) => v.y);
+  return {
+    cam,
+    inFront: ndc.every((v) => v.w > 0),
+    reach: Math.max(...xs.map(Math.abs), ...ys.map(Math.abs)),
+    width: (Math.max(...xs) - Math.min(...xs)) / 2,
+    height: (Math.max(...ys) - Math.min(...ys)) / 2,
+  };
+}
+
+// The viewer frames the swept shapes' bounds to 80 % of the tighter dimension; the body origins and
+// paths tested here lie inside those bounds, so they reach at least this fraction (the old default
+// camera gave 0.1 to 0.3).
+const kMinFill = 0.55;
+
+function assertFramed(f, what) {
+  const fill = Math.max(f.width, f.height);
+  assert.ok(f.inFront, `${what}: everything swept is in front of the camera`);
+  assert.ok(f.reach <= 1, `${what}: everything swept is inside the view (largest |ndc| ${f.reach.toFixed(3)})`);
+  assert.ok(fill >= kMinFill, `${what}: the motion fills ${(100 * f.width).toFixed(0)} % of the view's width, ${(100 * f.height).toFixed(0)} % of its height (need ${100 * kMinFill} % of one)`);
+}
+
+test('the 3-D view frames the whole motion, re-frames on resize until the user moves the camera, and F frames again', async () => {
+  const view = page.locator('#view3d');
+  const size = page.viewportSize();
+  const settle = async () => {
+    await page.waitForTimeout(100); // the ResizeObserver runs after layout
+    await nextFrames();
+  };
+  const start = await framing();
+  assert.equal(start.cam.userMoved, false);
+  assertFramed(start, 'at start');
+  console.log(`# framing: ${(100 * start.width).toFixed(0)} % of the width, ${(100 * start.height).toFixed(0)} % of the height`);
+
+  // A view about a fifth as wide: the start camera would leave the motion's sides outside it.
+  await page.setViewportSize({ width: 560, height: size.height });
+  await settle();
+  const narrow = await framing();
+  assert.ok(narrow.cam.width < start.cam.width / 3, `the view got narrower (${start.cam.width} -> ${narrow.cam.width} px)`);
+  assert.ok(Math.hypot(...narrow.cam.position.map((v, k) => v - start.cam.position[k])) > 1e-3, 'the resize moved the camera');
+  assertFramed(narrow, 'after a resize');
+  await page.setViewportSize(size);
+  await settle();
+
+  // Orbit with the mouse: the camera is the user's now, and a resize keeps it.
+  const box = await view.boundingBox();
+  await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.6);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width * 0.3, box.y + box.height * 0.4, { steps: 5 });
+  await page.mouse.up();
+  const moved = await page.evaluate(() => window.duetViewer.camera());
+  assert.equal(moved.userMoved, true, 'dragging in the view counts as moving the camera');
+  assert.ok(Math.hypot(...moved.position.map((v, k) => v - start.cam.position[k])) > 1e-3, 'the drag moved the camera');
+  await page.setViewportSize({ width: 560, height: size.height });
+  await settle();
+  const kept = await page.evaluate(() => window.duetViewer.camera());
+  assert.deepEqual(kept.position, moved.position, 'a resize after the user moved the camera keeps it');
+  await page.setViewportSize(size);
+  await settle();
+
+  await page.keyboard.press('f');
+  const again = await framing();
+  assert.equal(again.cam.userMoved, false);
+  assertFramed(again, 'after F');
+  assert.ok(Math.hypot(...again.cam.position.map((v, k) => v - start.cam.position[k])) < 1e-6, 'F gives the start framing back');
+  // The button does the same.
+  await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.6);
+  await page.mouse.wheel(0, -400);
+  await page.waitForFunction(() => window.duetViewer.camera().userMoved, null, { timeout: 2000 });
+  await page.locator('#frame').click();
+  assertFramed(await framing(), 'after the frame button');
+});
+
 test('the screenshot is not blank', async () => {
   await page.evaluate(() => {
     const d = window.duetViewer.duration();
