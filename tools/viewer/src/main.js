@@ -15,25 +15,50 @@ function escapeHtml(s) {
   return String(s).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' })[c]);
 }
 
-/** Series colours: the leader arm's joints in warm hues, the follower's in cool hues (as in 3-D). */
-function jointColors(names, leaderArm) {
-  const arms = names.map((n) => (n.includes('/') ? n.split('/')[0] : ''));
-  const distinct = [...new Set(arms)];
-  const warmArm = leaderArm && distinct.includes(leaderArm) ? leaderArm : distinct[0];
-  const counts = {};
-  arms.forEach((a) => (counts[a] = (counts[a] || 0) + 1));
-  const seen = {};
-  return names.map((_, i) => {
-    const a = arms[i];
-    const k = (seen[a] = (seen[a] || 0) + 1) - 1;
-    const n = Math.max(counts[a], 1);
-    const f = n > 1 ? k / (n - 1) : 0.5;
-    if (distinct.length === 1) return `hsl(${Math.round((360 * i) / names.length)}, 70%, 45%)`;
-    const warm = a === warmArm;
-    const hue = warm ? -10 + 60 * f : 175 + 95 * f;
-    const light = 36 + 16 * ((k % 2) ? 1 : 0);
-    return `hsl(${Math.round((hue + 360) % 360)}, ${warm ? 80 : 65}%, ${light}%)`;
+/**
+ * Joint series colours (Okabe & Ito's colour-blind-safe palette): one per joint index within its arm,
+ * so joint k has the same colour on both arms; past 8 joints an arm's colours repeat.
+ */
+const kJointPalette = ['#0072b2', '#e69f00', '#009e73', '#d55e00', '#cc79a7', '#56b4e9', '#000000', '#f0e442'];
+/** Line style per arm: left solid, right dashed, any further arm dash-dotted. Limits are dotted. */
+const kArmLines = [
+  { line: 'solid', dash: [] },
+  { line: 'dashed', dash: [7, 4] },
+  { line: 'dash-dotted', dash: [10, 3, 2, 3] },
+];
+const kLimitDash = [1.5, 3];
+
+/**
+ * Series styles of the joints `names` (`<arm>/<joint>`): the arms in order of appearance, each with its
+ * role (when the leader is one of two arms), line style and joints; per joint its colour, dash, index in
+ * its arm and name without the arm.
+ */
+function jointStyles(names, leaderArm) {
+  const armOf = names.map((n) => (n.includes('/') ? n.slice(0, n.indexOf('/')) : ''));
+  const armNames = [...new Set(armOf)];
+  const used = new Set(armNames.filter((a) => a === 'left' || a === 'right').map((a) => (a === 'left' ? 0 : 1)));
+  let next = 0;
+  const arms = armNames.map((name) => {
+    let k = name === 'left' ? 0 : name === 'right' ? 1 : -1;
+    if (k < 0) {
+      while (used.has(next)) ++next;
+      k = next++;
+    }
+    const role = armNames.length === 2 && (leaderArm === armNames[0] || leaderArm === armNames[1]) ? (name === leaderArm ? 'leader' : 'follower') : null;
+    return { name, role, ...kArmLines[k % kArmLines.length], joints: [] };
   });
+  const joints = names.map((n, j) => {
+    const arm = arms[armNames.indexOf(armOf[j])];
+    const index = arm.joints.push(j) - 1;
+    return { color: kJointPalette[index % kJointPalette.length], dash: arm.dash, index, short: arm.name ? n.slice(arm.name.length + 1) : n };
+  });
+  return { arms, joints };
+}
+
+/** A short line sample in a joint's colour and dash (the legend's swatch). */
+function lineSwatch(color, dash) {
+  const d = dash.length ? ` stroke-dasharray="${dash.join(' ')}"` : '';
+  return `<svg class="swatch-line" width="26" height="8" viewBox="0 0 26 8" aria-hidden="true"><line x1="0" y1="4" x2="26" y2="4" stroke="${color}" stroke-width="2"${d}/></svg>`;
 }
 
 const kSummaryFields = [
@@ -134,7 +159,7 @@ function start(raw) {
   const P = data.plots;
   const jointPlots = [];
   if (P) {
-    const colors = jointColors(P.joint_names, data.summary.leader);
+    const styles = jointStyles(P.joint_names, data.summary.leader);
     const L = P.limits;
     const specs = [
       ['positions', 'joint positions', 'rad | m', P.positions, (j) => [L.position_lower?.[j], L.position_upper?.[j]]],
@@ -144,7 +169,10 @@ function start(raw) {
     for (const [key, title, unit, m, lim] of specs) {
       if (!m) continue;
       const plot = addPlot(key, title, unit, false);
-      P.joint_names.forEach((name, j) => plot.addSeries(name, colors[j], m.map((row) => row[j]), lim(j).filter((v) => v != null)));
+      P.joint_names.forEach((name, j) => {
+        const st = styles.joints[j];
+        plot.addSeries(name, st.color, m.map((row) => row[j]), lim(j).filter((v) => v != null), { dash: st.dash, limitDash: kLimitDash });
+      });
       jointPlots.push(plot);
     }
     if (P.residual_position || P.residual_rotation) {
@@ -153,30 +181,51 @@ function start(raw) {
       if (P.residual_rotation) plot.addSeries('rotation [rad]', '#6c3483', P.residual_rotation);
       plot.container.title = 'red: position residual [m]; purple: rotation residual [rad]';
     }
-    // Shared joint legend (click toggles the joint in all joint plots).
+    // Shared joint legend: a row per arm (its line style), a column per joint index (its colour); a
+    // click on a joint toggles it in all joint plots.
     const legend = $('joint-legend');
     if (jointPlots.length) {
-      P.joint_names.forEach((name, j) => {
-        const item = document.createElement('span');
-        item.className = 'item';
-        item.innerHTML = `<span class="swatch line" style="background:${colors[j]}"></span>${escapeHtml(name)}`;
-        item.addEventListener('click', () => {
-          const off = item.classList.toggle('off');
-          jointPlots.forEach((p) => p.setVisible(j, !off));
-        });
-        legend.appendChild(item);
+      const grid = document.createElement('div');
+      grid.className = 'joint-grid';
+      styles.arms.forEach((arm, row) => {
+        const head = document.createElement('span');
+        head.className = 'arm';
+        head.dataset.arm = arm.name;
+        head.style.gridRow = String(row + 1);
+        head.style.gridColumn = '1';
+        const label = arm.name ? `${arm.name} arm${arm.role ? ` (${arm.role})` : ''}` : 'joints';
+        head.innerHTML = `${lineSwatch('#555b63', arm.dash)}${escapeHtml(label)}`;
+        grid.appendChild(head);
+        for (const j of arm.joints) {
+          const st = styles.joints[j];
+          const item = document.createElement('span');
+          item.className = 'item';
+          item.dataset.joint = P.joint_names[j];
+          item.title = P.joint_names[j];
+          item.style.gridRow = String(row + 1);
+          item.style.gridColumn = String(st.index + 2);
+          item.innerHTML = `${lineSwatch(st.color, st.dash)}${escapeHtml(st.short)}`;
+          item.addEventListener('click', () => {
+            const off = item.classList.toggle('off');
+            jointPlots.forEach((p) => p.setVisible(j, !off));
+          });
+          grid.appendChild(item);
+        }
       });
+      legend.appendChild(grid);
+    }
+    const notes = document.createElement('div');
+    notes.className = 'notes';
+    if (jointPlots.length) {
+      const lines = styles.arms.length > 1 ? `; line: the arm (${styles.arms.map((a) => `${a.line} ${a.name || 'joints'}`).join(', ')})` : '';
+      const same = styles.arms.length > 1 ? `, the same on ${styles.arms.length === 2 ? 'both arms' : 'every arm'}` : '';
+      notes.insertAdjacentHTML('beforeend', `<span class="hint">colour: the joint's index in its arm${same}${escapeHtml(lines)}; dotted: limits</span>`);
     }
     if (plots.residual) {
-      const sep = document.createElement('span');
-      sep.className = 'hint';
-      sep.innerHTML = `residual: <span class="swatch line" style="background:#c0392b"></span> position [m] <span class="swatch line" style="background:#6c3483"></span> rotation [rad]`;
-      legend.appendChild(sep);
+      notes.insertAdjacentHTML('beforeend', `<span class="hint">residual: ${lineSwatch('#c0392b', [])} position [m] ${lineSwatch('#6c3483', [])} rotation [rad]</span>`);
     }
-    const hint = document.createElement('span');
-    hint.className = 'hint';
-    hint.textContent = jointPlots.length ? '(click a joint to hide it; dashed: limits; click a plot to seek)' : '';
-    legend.appendChild(hint);
+    notes.insertAdjacentHTML('beforeend', `<span class="hint">${jointPlots.length ? 'click a joint to hide it; ' : ''}click a plot to seek</span>`);
+    legend.appendChild(notes);
   } else {
     plotsEl.innerHTML = '<p style="color:#8a8f98">no plot data</p>';
   }
@@ -304,6 +353,10 @@ function start(raw) {
     bodyPosition: (name) => (scene ? scene.bodyPosition(name) : dataBodyPosition(name)),
     camera: () => (scene ? scene.cameraState() : null),
     frame: () => scene && scene.frameAll(),
+    seriesStyles: (name) => {
+      const p = plots[plotAlias[name] || name];
+      return p ? p.seriesStyles() : [];
+    },
     warnings: () => data.warnings.slice(),
   };
 }

@@ -41,7 +41,7 @@ export class Plot {
     this.time = opts.time;
     this.log = !!opts.log;
     this.onSeek = opts.onSeek || (() => {});
-    this.series = []; // {name, color, values: number[], visible, limits: number[] (dashed horizontal lines)}
+    this.series = []; // {name, color, values: number[], visible, limits: number[] (horizontal lines), dash, limitDash}
     this.includeLimits = true;
     this.cursorT = this.time.length ? this.time[0] : 0;
     this.canvas = document.createElement('canvas');
@@ -77,10 +77,26 @@ export class Plot {
     this.resizeObserver.observe(container);
   }
 
-  /** Adds a data series (one value per plot sample; NaN = gap) with optional limit values. */
-  addSeries(name, color, values, limits = []) {
-    this.series.push({ name, color, values, visible: true, limits: limits.filter((v) => Number.isFinite(v)) });
+  /**
+   * Adds a data series (one value per plot sample; NaN = gap) with optional limit values, drawn as
+   * horizontal lines. style: {dash, limitDash} (canvas line dash patterns; default solid, limits dashed).
+   */
+  addSeries(name, color, values, limits = [], style = {}) {
+    this.series.push({
+      name,
+      color,
+      values,
+      visible: true,
+      limits: limits.filter((v) => Number.isFinite(v)),
+      dash: style.dash || [],
+      limitDash: style.limitDash || [6, 4],
+    });
     this.dirty = true;
+  }
+
+  /** {name, color, dash, limitDash, visible} of each series, in order. */
+  seriesStyles() {
+    return this.series.map((s) => ({ name: s.name, color: s.color, dash: s.dash.slice(), limitDash: s.limitDash.slice(), visible: s.visible }));
   }
 
   /** Number of data series (limit lines not counted). */
@@ -255,7 +271,7 @@ export class Plot {
       if (!s.visible) continue;
       if (s.limits.length > 0 && !this.log) {
         g.save();
-        g.setLineDash([6, 4]);
+        g.setLineDash(s.limitDash);
         g.strokeStyle = s.color;
         g.globalAlpha = 0.8;
         g.lineWidth = 1;
@@ -270,6 +286,7 @@ export class Plot {
       }
       g.strokeStyle = s.color;
       g.lineWidth = 1.6;
+      g.setLineDash(s.dash);
       g.beginPath();
       let pen = false;
       const n = Math.min(time.length, s.values.length);

@@ -298,6 +298,78 @@ test('the 3-D view frames the whole motion, re-frames on resize until the user m
   assertFramed(await framing(), 'after the frame button');
 });
 
+// CIE L*a*b* colour difference (1976) of '#rrggbb' colours, optionally after a colour-vision-deficiency
+// simulation (Machado et al. 2009, severity 1).
+const kDeficiency = {
+  deuteranopia: [[0.367322, 0.860646, -0.227968], [0.280085, 0.672501, 0.047413], [-0.01182, 0.04294, 0.968881]],
+  protanopia: [[0.152286, 1.052583, -0.204868], [0.114503, 0.786281, 0.099216], [-0.003882, -0.048116, 1.051998]],
+};
+const toLinear = (c) => (c <= 0.04045 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4);
+function lab(hexColor, deficiency) {
+  assert.match(hexColor, /^#[0-9a-f]{6}$/i);
+  let rgb = [1, 3, 5].map((i) => toLinear(parseInt(hexColor.slice(i, i + 2), 16) / 255));
+  if (deficiency) rgb = kDeficiency[deficiency].map((row) => Math.min(Math.max(row[0] * rgb[0] + row[1] * rgb[1] + row[2] * rgb[2], 0), 1));
+  const [r, g, b] = rgb;
+  const f = (t) => (t > 216 / 24389 ? Math.cbrt(t) : ((24389 / 27) * t + 16) / 116);
+  const X = f((0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047);
+  const Y = f(0.2126 * r + 0.7152 * g + 0.0722 * b);
+  const Z = f((0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883);
+  return [116 * Y - 16, 500 * (X - Y), 200 * (Y - Z)];
+}
+const deltaE = (a, b, deficiency) => Math.hypot(...lab(a, deficiency).map((v, k) => v - lab(b, deficiency)[k]));
+
+test('the joint legend and plots tell arms apart by line style and joints by colour', async () => {
+  const names = (data.plots || {}).joint_names || [];
+  if (!names.length) return;
+  const styles = await page.evaluate(() => window.duetViewer.seriesStyles('positions'));
+  assert.deepEqual(styles.map((s) => s.name), names);
+  const armOf = (n) => n.split('/')[0];
+  const arms = [...new Set(names.map(armOf))];
+  const byArm = Object.fromEntries(arms.map((a) => [a, styles.filter((s) => armOf(s.name) === a)]));
+  for (const a of arms) {
+    assert.equal(new Set(byArm[a].map((s) => JSON.stringify(s.dash))).size, 1, `one line style for all of ${a}'s joints`);
+  }
+  if (arms.includes('left') && arms.includes('right')) {
+    assert.deepEqual(byArm.left[0].dash, [], 'left arm solid');
+    assert.ok(byArm.right[0].dash.length >= 2, 'right arm dashed');
+    const n = Math.min(byArm.left.length, byArm.right.length);
+    for (let k = 0; k < n; ++k) assert.equal(byArm.left[k].color, byArm.right[k].color, `joint ${k + 1}: the same colour on both arms`);
+  }
+  for (const s of styles) assert.notDeepEqual(s.limitDash, s.dash, `${s.name}: its limits are drawn unlike its series`);
+  for (const a of arms) {
+    const colors = byArm[a].map((s) => s.color);
+    for (let i = 0; i < colors.length; ++i) {
+      for (let j = i + 1; j < colors.length; ++j) {
+        const what = `${a}: joints ${i + 1} (${colors[i]}) and ${j + 1} (${colors[j]})`;
+        assert.ok(deltaE(colors[i], colors[j]) >= 20, `${what} differ (ΔE ${deltaE(colors[i], colors[j]).toFixed(1)})`);
+        for (const d of Object.keys(kDeficiency)) {
+          assert.ok(deltaE(colors[i], colors[j], d) >= 15, `${what} differ under ${d} (ΔE ${deltaE(colors[i], colors[j], d).toFixed(1)})`);
+        }
+      }
+    }
+  }
+  // The legend shows each joint with the colour and dash its series is drawn with, and says what they mean.
+  const legend = await page.evaluate(() => ({
+    items: [...document.querySelectorAll('#joint-legend .item')].map((el) => {
+      const line = el.querySelector('line');
+      return { joint: el.dataset.joint, stroke: line.getAttribute('stroke'), dash: line.getAttribute('stroke-dasharray') };
+    }),
+    text: document.getElementById('joint-legend').textContent,
+  }));
+  assert.deepEqual(legend.items.map((i) => i.joint).sort(), [...names].sort());
+  for (const it of legend.items) {
+    const s = styles.find((x) => x.name === it.joint);
+    assert.equal(it.stroke, s.color, `${it.joint}: legend colour`);
+    assert.equal(it.dash, s.dash.length ? s.dash.join(' ') : null, `${it.joint}: legend dash`);
+  }
+  if (arms.includes('left') && arms.includes('right')) {
+    assert.match(legend.text, /same on both arms/);
+    assert.match(legend.text, /solid left/);
+    assert.match(legend.text, /dashed right/);
+  }
+  assert.match(legend.text, /dotted: limits/);
+});
+
 test('the screenshot is not blank', async () => {
   await page.evaluate(() => {
     const d = window.duetViewer.duration();
