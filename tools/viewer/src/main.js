@@ -61,6 +61,26 @@ function lineSwatch(color, dash) {
   return `<svg class="swatch-line" width="26" height="8" viewBox="0 0 26 8" aria-hidden="true"><line x1="0" y1="4" x2="26" y2="4" stroke="${color}" stroke-width="2"${d}/></svg>`;
 }
 
+/**
+ * The start time the page's address asks for, `#t=<seconds>` (or `?t=<seconds>` when the fragment has
+ * no t); null when there is none. A value that is not a number is ignored with a console warning.
+ */
+function addressTime(fragmentOnly = false) {
+  let raw = new URLSearchParams(location.hash.replace(/^#/, '')).get('t');
+  let where = '#t';
+  if (raw === null && !fragmentOnly) {
+    raw = new URLSearchParams(location.search).get('t');
+    where = '?t';
+  }
+  if (raw === null) return null;
+  const t = raw.trim() === '' ? NaN : Number(raw);
+  if (!Number.isFinite(t)) {
+    console.warn(`duet viewer: ${where}=${JSON.stringify(raw)} is not a time in seconds; ignored`);
+    return null;
+  }
+  return { t, where };
+}
+
 const kSummaryFields = [
   ['status', 'status', (v) => v],
   ['setup', 'setup', (v) => v],
@@ -317,7 +337,18 @@ function start(raw) {
     requestAnimationFrame(tick);
   }
 
+  // Start at the time the address asks for (#t= or ?t=), clamped to the time span; seek when the
+  // fragment changes.
+  const seekToAddress = (asked) => {
+    if (asked === null || !hasTime) return;
+    const tt = Math.min(Math.max(asked.t, data.t0), data.t1);
+    if (tt !== asked.t) console.warn(`duet viewer: ${asked.where}=${asked.t} is outside [${data.t0}, ${data.t1}] s; showing ${tt} s`);
+    pause();
+    setTime(tt);
+  };
   setTime(data.t0);
+  seekToAddress(addressTime());
+  window.addEventListener('hashchange', () => seekToAddress(addressTime(true)));
   updatePlayButton();
   requestAnimationFrame(tick);
 

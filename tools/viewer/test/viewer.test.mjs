@@ -201,6 +201,20 @@ test('the page shows the trajectory it was exported with', { skip: !opts.traject
 
 const kMovingGroups = ['leader', 'follower', 'gripper_leader', 'gripper_follower', 'object'];
 
+/** World position of body b at time t, interpolated from the data's frames (null if not in the frames). */
+function dataPosition(b, t) {
+  const F = data.frames;
+  const n = F.time.length;
+  let i = 0;
+  while (i + 1 < n && F.time[i + 1] <= t) ++i;
+  const j = Math.min(i + 1, n - 1);
+  const p = F.poses[i][b];
+  const q = F.poses[j][b];
+  if (!p || !q) return null;
+  const a = F.time[j] > F.time[i] ? Math.min(Math.max((t - F.time[i]) / (F.time[j] - F.time[i]), 0), 1) : 0;
+  return [0, 1, 2].map((k) => p[k] + a * (q[k] - p[k]));
+}
+
 /** Everything the motion sweeps, as points: moving bodies' frame origins at every frame, the ee paths. */
 function sweptPoints() {
   const pts = [];
@@ -368,6 +382,83 @@ test('the joint legend and plots tell arms apart by line style and joints by col
     assert.match(legend.text, /dashed right/);
   }
   assert.match(legend.text, /dotted: limits/);
+});
+
+/** Opens the page at `suffix` (e.g. "#t=0.5") in a new tab; returns it with its console output. */
+async function openAt(suffix) {
+  const p = await browser.newPage({ viewport: { width: 1000, height: 800 } });
+  const log = { errors: [], warnings: [] };
+  p.on('console', (m) => (m.type() === 'error' ? log.errors : m.type() === 'warning' ? log.warnings : []).push(m.text()));
+  p.on('pageerror', (e) => log.errors.push(`uncaught: ${e.message}`));
+  await p.goto(pathToFileURL(htmlPath).href + suffix, { waitUntil: 'load' });
+  await p.waitForFunction(() => window.duetViewer && window.duetViewer.ready, null, { timeout: 30000 });
+  await p.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  return { p, log };
+}
+
+const shown = (p) =>
+  p.evaluate(() => ({
+    time: window.duetViewer.time(),
+    scrubber: Number(document.getElementById('scrubber').value),
+    readout: document.getElementById('time-readout').textContent,
+    playing: window.duetViewer.playing(),
+  }));
+
+test('#t= and ?t= open the page at that time (clamped; a bad value is ignored with a warning)', async () => {
+  const [t0, t1] = await page.evaluate(() => window.duetViewer.duration());
+  const t = Number((t0 + 0.37 * (t1 - t0)).toFixed(4));
+  // The body that moves most between t0 and t: its position tells whether the page went to t.
+  let body = -1;
+  let moved = 0;
+  data.bodies.forEach((b, i) => {
+    const a = dataPosition(i, t0);
+    const c = dataPosition(i, t);
+    if (!kMovingGroups.includes(b.group) || !a || !c) return;
+    const d = Math.hypot(...a.map((v, k) => v - c[k]));
+    if (d > moved) [body, moved] = [i, d];
+  });
+  assert.ok(moved > 1e-3, 'some body moves between the start and t');
+  const name = data.bodies[body].name;
+  const expected = dataPosition(body, t);
+
+  const { p, log } = await openAt(`#t=${t}`);
+  const at = await shown(p);
+  assert.ok(Math.abs(at.time - t) < 1e-9, `time ${at.time} is #t=${t}`);
+  assert.ok(Math.abs(at.scrubber - t) < 1e-9, `scrubber ${at.scrubber}`);
+  assert.ok(at.readout.startsWith(t.toFixed(3)), `readout "${at.readout}"`);
+  assert.equal(at.playing, false);
+  const pos = await p.evaluate((n) => window.duetViewer.bodyPosition(n), name);
+  assert.ok(Math.hypot(...pos.map((v, k) => v - expected[k])) < 1e-6, `${name} at ${pos}, expected ${expected} (the data at t)`);
+  // Changing the fragment seeks too; a bad value there leaves the time alone, with a warning.
+  const later = t0 + 0.8 * (t1 - t0);
+  await p.evaluate((tt) => (location.hash = `t=${tt}`), later);
+  await p.waitForFunction((tt) => Math.abs(window.duetViewer.time() - tt) < 1e-9, later, { timeout: 2000 });
+  assert.deepEqual([log.errors, log.warnings], [[], []], '#t: no errors or warnings');
+  for (const bad of ['', 'NaN', '1e999', '0.5s']) {
+    const n = log.warnings.length;
+    await p.evaluate((v) => (location.hash = `t=${v}`), bad);
+    for (let waited = 0; log.warnings.length === n && waited < 2000; waited += 20) await p.waitForTimeout(20);
+    assert.ok(Math.abs((await p.evaluate(() => window.duetViewer.time())) - later) < 1e-9, `#t=${bad}: the time stays`);
+    assert.ok(log.warnings.length === n + 1 && log.warnings[n].includes('ignored'), `#t=${bad}: a warning (${log.warnings.slice(n)})`);
+  }
+  await p.close();
+  assert.deepEqual(log.errors, [], '#t: no errors');
+
+  const late = await openAt(`?t=${t1 + 100}`);
+  const clamped = await shown(late.p);
+  await late.p.close();
+  assert.equal(clamped.time, t1, '?t past the end is clamped to the end');
+  assert.equal(clamped.scrubber, t1);
+  assert.ok(late.log.warnings.some((w) => w.includes('outside')), `a warning says it was clamped (${late.log.warnings})`);
+  assert.deepEqual(late.log.errors, []);
+
+  const bad = await openAt('#t=abc');
+  const s = await shown(bad.p);
+  await bad.p.close();
+  assert.equal(s.time, t0, '#t=abc: the page starts at the start');
+  assert.equal(s.scrubber, t0);
+  assert.ok(bad.log.warnings.some((w) => w.includes('#t="abc"') && w.includes('ignored')), `#t=abc: a warning (${bad.log.warnings})`);
+  assert.deepEqual(bad.log.errors, [], '#t=abc: no errors');
 });
 
 test('the screenshot is not blank', async () => {
