@@ -197,6 +197,270 @@ test('the page shows the trajectory it was exported with', { skip: !opts.traject
   for (const g of ['leader', 'follower', 'object']) assert.ok(groups.has(g), `bodies of group ${g}`);
 });
 
+// --- Data-side helpers: what the page should show, computed from the data itself. ---
+
+const kMovingGroups = ['leader', 'follower', 'gripper_leader', 'gripper_follower', 'object'];
+
+/** World position of body b at time t, interpolated from the data's frames (null if not in the frames). */
+function dataPosition(b, t) {
+  const F = data.frames;
+  const n = F.time.length;
+  let i = 0;
+  while (i + 1 < n && F.time[i + 1] <= t) ++i;
+  const j = Math.min(i + 1, n - 1);
+  const p = F.poses[i][b];
+  const q = F.poses[j][b];
+  if (!p || !q) return null;
+  const a = F.time[j] > F.time[i] ? Math.min(Math.max((t - F.time[i]) / (F.time[j] - F.time[i]), 0), 1) : 0;
+  return [0, 1, 2].map((k) => p[k] + a * (q[k] - p[k]));
+}
+
+/** Everything the motion sweeps, as points: moving bodies' frame origins at every frame, the ee paths. */
+function sweptPoints() {
+  const pts = [];
+  data.bodies.forEach((body, b) => {
+    if (!kMovingGroups.includes(body.group)) return;
+    for (const row of data.frames.poses) if (row[b]) pts.push(row[b].slice(0, 3));
+  });
+  for (const path of Object.values(data.ee_paths || {})) pts.push(...path);
+  return pts;
+}
+
+/** Normalised device coordinates of the points through a column-major view-projection matrix. */
+function project(m, pts) {
+  return pts.map(([x, y, z]) => {
+    const w = m[3] * x + m[7] * y + m[11] * z + m[15];
+    return { x: (m[0] * x + m[4] * y + m[8] * z + m[12]) / w, y: (m[1] * x + m[5] * y + m[9] * z + m[13]) / w, w };
+  });
+}
+
+/** How the swept points sit in the view: all in front and inside, and the fraction of width / height. */
+async function framing(p = page) {
+  const cam = await p.evaluate(() => window.duetViewer.camera());
+  const ndc = project(cam.viewProjection, sweptPoints());
+  const xs = ndc.map((v) => v.x);
+  const ys = ndc.map((v) => v.y);
+  return {
+    cam,
+    inFront: ndc.every((v) => v.w > 0),
+    reach: Math.max(...xs.map(Math.abs), ...ys.map(Math.abs)),
+    width: (Math.max(...xs) - Math.min(...xs)) / 2,
+    height: (Math.max(...ys) - Math.min(...ys)) / 2,
+  };
+}
+
+// The viewer frames the swept shapes' bounds to 80 % of the tighter dimension; the body origins and
+// paths tested here lie inside those bounds, so they reach at least this fraction (the old default
+// camera gave 0.1 to 0.3).
+const kMinFill = 0.55;
+
+function assertFramed(f, what) {
+  const fill = Math.max(f.width, f.height);
+  assert.ok(f.inFront, `${what}: everything swept is in front of the camera`);
+  assert.ok(f.reach <= 1, `${what}: everything swept is inside the view (largest |ndc| ${f.reach.toFixed(3)})`);
+  assert.ok(fill >= kMinFill, `${what}: the motion fills ${(100 * f.width).toFixed(0)} % of the view's width, ${(100 * f.height).toFixed(0)} % of its height (need ${100 * kMinFill} % of one)`);
+}
+
+test('the 3-D view frames the whole motion, re-frames on resize until the user moves the camera, and F frames again', async () => {
+  const view = page.locator('#view3d');
+  const size = page.viewportSize();
+  const settle = async () => {
+    await page.waitForTimeout(100); // the ResizeObserver runs after layout
+    await nextFrames();
+  };
+  const start = await framing();
+  assert.equal(start.cam.userMoved, false);
+  assertFramed(start, 'at start');
+  console.log(`# framing: ${(100 * start.width).toFixed(0)} % of the width, ${(100 * start.height).toFixed(0)} % of the height`);
+
+  // A view about a fifth as wide: the start camera would leave the motion's sides outside it.
+  await page.setViewportSize({ width: 560, height: size.height });
+  await settle();
+  const narrow = await framing();
+  assert.ok(narrow.cam.width < start.cam.width / 3, `the view got narrower (${start.cam.width} -> ${narrow.cam.width} px)`);
+  assert.ok(Math.hypot(...narrow.cam.position.map((v, k) => v - start.cam.position[k])) > 1e-3, 'the resize moved the camera');
+  assertFramed(narrow, 'after a resize');
+  await page.setViewportSize(size);
+  await settle();
+
+  // Orbit with the mouse: the camera is the user's now, and a resize keeps it.
+  const box = await view.boundingBox();
+  await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.6);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width * 0.3, box.y + box.height * 0.4, { steps: 5 });
+  await page.mouse.up();
+  const moved = await page.evaluate(() => window.duetViewer.camera());
+  assert.equal(moved.userMoved, true, 'dragging in the view counts as moving the camera');
+  assert.ok(Math.hypot(...moved.position.map((v, k) => v - start.cam.position[k])) > 1e-3, 'the drag moved the camera');
+  await page.setViewportSize({ width: 560, height: size.height });
+  await settle();
+  const kept = await page.evaluate(() => window.duetViewer.camera());
+  assert.deepEqual(kept.position, moved.position, 'a resize after the user moved the camera keeps it');
+  await page.setViewportSize(size);
+  await settle();
+
+  await page.keyboard.press('f');
+  const again = await framing();
+  assert.equal(again.cam.userMoved, false);
+  assertFramed(again, 'after F');
+  assert.ok(Math.hypot(...again.cam.position.map((v, k) => v - start.cam.position[k])) < 1e-6, 'F gives the start framing back');
+  // The button does the same.
+  await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.6);
+  await page.mouse.wheel(0, -400);
+  await page.waitForFunction(() => window.duetViewer.camera().userMoved, null, { timeout: 2000 });
+  await page.locator('#frame').click();
+  assertFramed(await framing(), 'after the frame button');
+});
+
+// CIE L*a*b* colour difference (1976) of '#rrggbb' colours, optionally after a colour-vision-deficiency
+// simulation (Machado et al. 2009, severity 1).
+const kDeficiency = {
+  deuteranopia: [[0.367322, 0.860646, -0.227968], [0.280085, 0.672501, 0.047413], [-0.01182, 0.04294, 0.968881]],
+  protanopia: [[0.152286, 1.052583, -0.204868], [0.114503, 0.786281, 0.099216], [-0.003882, -0.048116, 1.051998]],
+};
+const toLinear = (c) => (c <= 0.04045 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4);
+function lab(hexColor, deficiency) {
+  assert.match(hexColor, /^#[0-9a-f]{6}$/i);
+  let rgb = [1, 3, 5].map((i) => toLinear(parseInt(hexColor.slice(i, i + 2), 16) / 255));
+  if (deficiency) rgb = kDeficiency[deficiency].map((row) => Math.min(Math.max(row[0] * rgb[0] + row[1] * rgb[1] + row[2] * rgb[2], 0), 1));
+  const [r, g, b] = rgb;
+  const f = (t) => (t > 216 / 24389 ? Math.cbrt(t) : ((24389 / 27) * t + 16) / 116);
+  const X = f((0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047);
+  const Y = f(0.2126 * r + 0.7152 * g + 0.0722 * b);
+  const Z = f((0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883);
+  return [116 * Y - 16, 500 * (X - Y), 200 * (Y - Z)];
+}
+const deltaE = (a, b, deficiency) => Math.hypot(...lab(a, deficiency).map((v, k) => v - lab(b, deficiency)[k]));
+
+test('the joint legend and plots tell arms apart by line style and joints by colour', async () => {
+  const names = (data.plots || {}).joint_names || [];
+  if (!names.length) return;
+  const styles = await page.evaluate(() => window.duetViewer.seriesStyles('positions'));
+  assert.deepEqual(styles.map((s) => s.name), names);
+  const armOf = (n) => n.split('/')[0];
+  const arms = [...new Set(names.map(armOf))];
+  const byArm = Object.fromEntries(arms.map((a) => [a, styles.filter((s) => armOf(s.name) === a)]));
+  for (const a of arms) {
+    assert.equal(new Set(byArm[a].map((s) => JSON.stringify(s.dash))).size, 1, `one line style for all of ${a}'s joints`);
+  }
+  if (arms.includes('left') && arms.includes('right')) {
+    assert.deepEqual(byArm.left[0].dash, [], 'left arm solid');
+    assert.ok(byArm.right[0].dash.length >= 2, 'right arm dashed');
+    const n = Math.min(byArm.left.length, byArm.right.length);
+    for (let k = 0; k < n; ++k) assert.equal(byArm.left[k].color, byArm.right[k].color, `joint ${k + 1}: the same colour on both arms`);
+  }
+  for (const s of styles) assert.notDeepEqual(s.limitDash, s.dash, `${s.name}: its limits are drawn unlike its series`);
+  for (const a of arms) {
+    const colors = byArm[a].map((s) => s.color);
+    for (let i = 0; i < colors.length; ++i) {
+      for (let j = i + 1; j < colors.length; ++j) {
+        const what = `${a}: joints ${i + 1} (${colors[i]}) and ${j + 1} (${colors[j]})`;
+        assert.ok(deltaE(colors[i], colors[j]) >= 20, `${what} differ (ΔE ${deltaE(colors[i], colors[j]).toFixed(1)})`);
+        for (const d of Object.keys(kDeficiency)) {
+          assert.ok(deltaE(colors[i], colors[j], d) >= 15, `${what} differ under ${d} (ΔE ${deltaE(colors[i], colors[j], d).toFixed(1)})`);
+        }
+      }
+    }
+  }
+  // The legend shows each joint with the colour and dash its series is drawn with, and says what they mean.
+  const legend = await page.evaluate(() => ({
+    items: [...document.querySelectorAll('#joint-legend .item')].map((el) => {
+      const line = el.querySelector('line');
+      return { joint: el.dataset.joint, stroke: line.getAttribute('stroke'), dash: line.getAttribute('stroke-dasharray') };
+    }),
+    text: document.getElementById('joint-legend').textContent,
+  }));
+  assert.deepEqual(legend.items.map((i) => i.joint).sort(), [...names].sort());
+  for (const it of legend.items) {
+    const s = styles.find((x) => x.name === it.joint);
+    assert.equal(it.stroke, s.color, `${it.joint}: legend colour`);
+    assert.equal(it.dash, s.dash.length ? s.dash.join(' ') : null, `${it.joint}: legend dash`);
+  }
+  if (arms.includes('left') && arms.includes('right')) {
+    assert.match(legend.text, /same on both arms/);
+    assert.match(legend.text, /solid left/);
+    assert.match(legend.text, /dashed right/);
+  }
+  assert.match(legend.text, /dotted: limits/);
+});
+
+/** Opens the page at `suffix` (e.g. "#t=0.5") in a new tab; returns it with its console output. */
+async function openAt(suffix) {
+  const p = await browser.newPage({ viewport: { width: 1000, height: 800 } });
+  const log = { errors: [], warnings: [] };
+  p.on('console', (m) => (m.type() === 'error' ? log.errors : m.type() === 'warning' ? log.warnings : []).push(m.text()));
+  p.on('pageerror', (e) => log.errors.push(`uncaught: ${e.message}`));
+  await p.goto(pathToFileURL(htmlPath).href + suffix, { waitUntil: 'load' });
+  await p.waitForFunction(() => window.duetViewer && window.duetViewer.ready, null, { timeout: 30000 });
+  await p.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  return { p, log };
+}
+
+const shown = (p) =>
+  p.evaluate(() => ({
+    time: window.duetViewer.time(),
+    scrubber: Number(document.getElementById('scrubber').value),
+    readout: document.getElementById('time-readout').textContent,
+    playing: window.duetViewer.playing(),
+  }));
+
+test('#t= and ?t= open the page at that time (clamped; a bad value is ignored with a warning)', async () => {
+  const [t0, t1] = await page.evaluate(() => window.duetViewer.duration());
+  const t = Number((t0 + 0.37 * (t1 - t0)).toFixed(4));
+  // The body that moves most between t0 and t: its position tells whether the page went to t.
+  let body = -1;
+  let moved = 0;
+  data.bodies.forEach((b, i) => {
+    const a = dataPosition(i, t0);
+    const c = dataPosition(i, t);
+    if (!kMovingGroups.includes(b.group) || !a || !c) return;
+    const d = Math.hypot(...a.map((v, k) => v - c[k]));
+    if (d > moved) [body, moved] = [i, d];
+  });
+  assert.ok(moved > 1e-3, 'some body moves between the start and t');
+  const name = data.bodies[body].name;
+  const expected = dataPosition(body, t);
+
+  const { p, log } = await openAt(`#t=${t}`);
+  const at = await shown(p);
+  assert.ok(Math.abs(at.time - t) < 1e-9, `time ${at.time} is #t=${t}`);
+  assert.ok(Math.abs(at.scrubber - t) < 1e-9, `scrubber ${at.scrubber}`);
+  assert.ok(at.readout.startsWith(t.toFixed(3)), `readout "${at.readout}"`);
+  assert.equal(at.playing, false);
+  const pos = await p.evaluate((n) => window.duetViewer.bodyPosition(n), name);
+  assert.ok(Math.hypot(...pos.map((v, k) => v - expected[k])) < 1e-6, `${name} at ${pos}, expected ${expected} (the data at t)`);
+  // Changing the fragment seeks too; a bad value there leaves the time alone, with a warning.
+  const later = t0 + 0.8 * (t1 - t0);
+  await p.evaluate((tt) => (location.hash = `t=${tt}`), later);
+  await p.waitForFunction((tt) => Math.abs(window.duetViewer.time() - tt) < 1e-9, later, { timeout: 2000 });
+  assert.deepEqual([log.errors, log.warnings], [[], []], '#t: no errors or warnings');
+  for (const bad of ['', 'NaN', '1e999', '0.5s']) {
+    const n = log.warnings.length;
+    await p.evaluate((v) => (location.hash = `t=${v}`), bad);
+    for (let waited = 0; log.warnings.length === n && waited < 2000; waited += 20) await p.waitForTimeout(20);
+    assert.ok(Math.abs((await p.evaluate(() => window.duetViewer.time())) - later) < 1e-9, `#t=${bad}: the time stays`);
+    assert.ok(log.warnings.length === n + 1 && log.warnings[n].includes('ignored'), `#t=${bad}: a warning (${log.warnings.slice(n)})`);
+  }
+  await p.close();
+  assert.deepEqual(log.errors, [], '#t: no errors');
+
+  const late = await openAt(`?t=${t1 + 100}`);
+  const clamped = await shown(late.p);
+  await late.p.close();
+  assert.equal(clamped.time, t1, '?t past the end is clamped to the end');
+  assert.equal(clamped.scrubber, t1);
+  assert.ok(late.log.warnings.some((w) => w.includes('outside')), `a warning says it was clamped (${late.log.warnings})`);
+  assert.deepEqual(late.log.errors, []);
+
+  const bad = await openAt('#t=abc');
+  const s = await shown(bad.p);
+  await bad.p.close();
+  assert.equal(s.time, t0, '#t=abc: the page starts at the start');
+  assert.equal(s.scrubber, t0);
+  assert.ok(bad.log.warnings.some((w) => w.includes('#t="abc"') && w.includes('ignored')), `#t=abc: a warning (${bad.log.warnings})`);
+  assert.deepEqual(bad.log.errors, [], '#t=abc: no errors');
+});
+
 test('the screenshot is not blank', async () => {
   await page.evaluate(() => {
     const d = window.duetViewer.duration();
