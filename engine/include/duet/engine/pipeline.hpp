@@ -63,10 +63,11 @@ struct PipelineSettings {
   /// a longer one (e.g. from absurdly small velocity limits) is refused with kRetimingFailed before any
   /// sample storage is allocated.
   int max_samples = 600000;
-  /// The retimer. Its limits are scaled by 0.99: TOPP-RA meets them at its gridpoints, and the finite differences
-  /// of the exported positions (the executed path resampled every 2 cm of chord) then stay below 1 without a
-  /// second retiming in most runs: a slowdown retimes, samples and verifies again, ~40 % of t_pipe.
-  ToppraSettings toppra{.velocity_scale = 0.995, .acceleration_scale = 0.995};
+  /// The retimer. Its limits are scaled by 0.999: TOPP-RA meets them at its gridpoints, and the finite
+  /// differences of the exported positions (the executed path resampled every 2 cm of chord) stay below 1 in
+  /// most runs; the others are retimed slower by their measured excess (a slowdown retimes, samples and verifies
+  /// again). docs/results.md has the factors compared.
+  ToppraSettings toppra{.velocity_scale = 0.999, .acceleration_scale = 0.999};
   /// The final acceptance (acceptance.hpp), run on the samples exactly as exported: residual, position limits,
   /// finite-difference velocity and acceleration, per-sample steps, derivative consistency, and collision at
   /// every sample with the motion between samples covered. Its `clearance` (m, default 0: no contact anywhere
