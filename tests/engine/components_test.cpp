@@ -11,21 +11,11 @@
 #include "duet/engine/planner.hpp"
 #include "duet/engine/problem.hpp"
 #include "duet/kinematics/sampling.hpp"
-#include "test_paths.hpp"
+#include "engine_fixtures.hpp"
 
 using namespace duet;
 
 namespace {
-
-Problem loadTestProblem(const char* setup, const char* scene, const char* transform) {
-  ProblemSpec spec;
-  spec.setup_file = test::robotsPath(std::string("setups/") + setup + ".json");
-  spec.scene_file = scene == nullptr ? std::string() : test::robotsPath(std::string("scenes/") + scene + ".json");
-  spec.transform = transform;
-  auto p = loadProblem(spec);
-  if (!p.ok()) FAIL(p.error().describe());
-  return std::move(p).value();
-}
 
 Endpoint configuration(const BimanualSystem& sys, const VectorX& q) {
   VectorX l, r;
@@ -49,7 +39,7 @@ std::pair<VectorX, VectorX> drawPair(const BimanualSystem& sys, const LiftClass&
 TEST_CASE("the rotation lift covers each arm's rotation and flips sign under a 2 pi turn of any one joint", "[components]") {
   for (const auto& [setup, scene] : {std::pair<const char*, const char*>{"dual_ur5", "ur5_none"},
                                       {"dual_iiwa14_shelves", "iiwa_shelves"}, {"dual_gen3", "gen3_none"}}) {
-    const Problem p = loadTestProblem(setup, scene, "T1");
+    const Problem p = test::loadSetup(setup, scene, "T1");
     INFO(setup);
     for (Arm a : {Arm::kLeft, Arm::kRight}) {
       const ArmSetup& arm = p.setup->arm(a);
@@ -69,9 +59,9 @@ TEST_CASE("the rotation lift covers each arm's rotation and flips sign under a 2
 }
 
 TEST_CASE("the lift class is defined where every joint is bounded and tells 2 pi readings of one state apart", "[components]") {
-  CHECK_FALSE(LiftClass(*loadTestProblem("dual_gen3", "gen3_none", "T1").system).defined());  // continuous joints
-  CHECK(LiftClass(*loadTestProblem("dual_iiwa14_shelves", "iiwa_shelves", "T1").system).defined());
-  const Problem p = loadTestProblem("dual_ur5", "ur5_none", "T2");
+  CHECK_FALSE(LiftClass(*test::loadSetup("dual_gen3", "gen3_none", "T1").system).defined());  // continuous joints
+  CHECK(LiftClass(*test::loadSetup("dual_iiwa14_shelves", "iiwa_shelves", "T1").system).defined());
+  const Problem p = test::loadSetup("dual_ur5", "ur5_none", "T2");
   const BimanualSystem& sys = *p.system;
   const LiftClass lift(sys);
   REQUIRE(lift.defined());
@@ -108,7 +98,7 @@ TEST_CASE("every state of every planned motion is in the class of its start (the
   for (const Case& c : {Case{"dual_ur5", "ur5_sparse", "T1"}, Case{"dual_ur5", "ur5_none", "T3"},
                         Case{"dual_iiwa14_shelves", "iiwa_shelves", "T1"}}) {
     INFO(c.setup << " " << c.transform);
-    const Problem p = loadTestProblem(c.setup, c.scene, c.transform);
+    const Problem p = test::loadSetup(c.setup, c.scene, c.transform);
     const BimanualSystem& sys = *p.system;
     const LiftClass lift(sys);
     SystemWorkspace ws(sys.world(), 9);
@@ -135,7 +125,7 @@ TEST_CASE("every state of every planned motion is in the class of its start (the
 }
 
 TEST_CASE("configurations of opposite classes are reported disconnected before any search, and no search joins them", "[components]") {
-  const Problem p = loadTestProblem("dual_ur5", "ur5_none", "T1");
+  const Problem p = test::loadSetup("dual_ur5", "ur5_none", "T1");
   const BimanualSystem& sys = *p.system;
   const LiftClass lift(sys);
   SystemWorkspace ws(sys.world(), 13);
@@ -166,7 +156,7 @@ TEST_CASE("configurations of opposite classes are reported disconnected before a
 }
 
 TEST_CASE("a configuration start plans to a pose goal through the goal preimages of its class", "[components]") {
-  const Problem p = loadTestProblem("dual_ur5", "ur5_none", "T2");
+  const Problem p = test::loadSetup("dual_ur5", "ur5_none", "T2");
   const BimanualSystem& sys = *p.system;
   const LiftClass lift(sys);
   SystemWorkspace ws(sys.world(), 17);

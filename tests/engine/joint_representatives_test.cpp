@@ -7,21 +7,11 @@
 #include "duet/engine/pipeline.hpp"
 #include "duet/engine/problem.hpp"
 #include "duet/kinematics/lie.hpp"
-#include "test_paths.hpp"
+#include "engine_fixtures.hpp"
 
 using namespace duet;
 
 namespace {
-
-Problem loadTestProblem(const char* setup, const char* scene, const char* transform) {
-  ProblemSpec spec;
-  spec.setup_file = test::robotsPath(std::string("setups/") + setup + ".json");
-  spec.scene_file = scene == nullptr ? std::string() : test::robotsPath(std::string("scenes/") + scene + ".json");
-  spec.transform = transform;
-  auto p = loadProblem(spec);
-  if (!p.ok()) FAIL(p.error().describe());
-  return std::move(p).value();
-}
 
 Eigen::Isometry3d pose(const Eigen::Vector3d& xyz, const Eigen::Vector3d& rpy) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
@@ -51,16 +41,16 @@ double poseError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 }  // namespace
 
 TEST_CASE("the representative joints are each arm's last revolute joint with a range above 2 pi") {
-  const Problem ur5 = loadTestProblem("dual_ur5", "ur5_none", "T1");
+  const Problem ur5 = test::loadSetup("dual_ur5", "ur5_none", "T1");
   REQUIRE(representativeJoints(*ur5.system) == std::vector<int>{5, 11});  // wrist 3 of both arms
-  const Problem gen3 = loadTestProblem("dual_gen3", "gen3_none", "T1");  // continuous joints: none
+  const Problem gen3 = test::loadSetup("dual_gen3", "gen3_none", "T1");  // continuous joints: none
   REQUIRE(representativeJoints(*gen3.system).empty());
-  const Problem iiwa = loadTestProblem("dual_iiwa14_shelves", "iiwa_shelves", "T1");  // ranges below 2 pi
+  const Problem iiwa = test::loadSetup("dual_iiwa14_shelves", "iiwa_shelves", "T1");  // ranges below 2 pi
   REQUIRE(representativeJoints(*iiwa.system).empty());
 }
 
 TEST_CASE("joint representatives are the same physical states, 2 pi apart in the chosen joints, within limits") {
-  const Problem p = loadTestProblem("dual_ur5", "ur5_sparse", "T2");
+  const Problem p = test::loadSetup("dual_ur5", "ur5_sparse", "T2");
   const BimanualSystem& sys = *p.system;
   const std::vector<int> joints = representativeJoints(sys);
   SystemWorkspace ws(sys.world(), 3);
@@ -110,7 +100,7 @@ TEST_CASE("joint representatives are the same physical states, 2 pi apart in the
 
 TEST_CASE("pose queries whose principal preimages are disconnected are solved through the representatives") {
   for (const HardQuery& hq : hardQueries()) {
-    const Problem p = loadTestProblem("dual_ur5", "ur5_none", hq.transform);
+    const Problem p = test::loadSetup("dual_ur5", "ur5_none", hq.transform);
     PipelineSettings s;
     s.planner.seed = hq.seed;
     s.planner.time_limit = 1e6;  // the node budget decides, not the machine

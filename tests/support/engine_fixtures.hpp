@@ -16,11 +16,12 @@
 
 namespace duet::test {
 
-// The problem of robots/setups/<setup>.json in robots/scenes/<scene>.json (T1).
-inline Problem loadSetup(const std::string& setup, const std::string& scene) {
+// The problem of robots/setups/<setup>.json in robots/scenes/<scene>.json with the setup's named transform.
+inline Problem loadSetup(const std::string& setup, const std::string& scene, const std::string& transform = "T1") {
   ProblemSpec spec;
   spec.setup_file = robotsPath("setups/" + setup + ".json");
   spec.scene_file = robotsPath("scenes/" + scene + ".json");
+  spec.transform = transform;
   auto p = loadProblem(spec);
   if (!p.ok()) FAIL(p.error().describe());
   return std::move(p).value();
