@@ -549,6 +549,7 @@ void Pipeline::retimeSpline(const PathSpline& spline, PipelineResult& r) {
   r.message.clear();
   r.spline_deviation = false;
   r.trajectory = SampledTrajectory{};
+  r.executable = ExecutableTrajectory{};
   const BimanualSystem& sys = *problem_.system;
   const int n = sys.dof();
   auto t = Clock::now();
@@ -580,52 +581,43 @@ void Pipeline::retimeSpline(const PathSpline& spline, PipelineResult& r) {
   r.times.retime += since(t);
   t = Clock::now();
   SampledTrajectory& out = r.trajectory;
+  ExecutableTrajectory& exec = r.executable;
+  const double rate = settings_.control_rate;
+  int count = 1;
   if (!moving) {
-    out.time = {0.0};
-    out.q.resize(n, 1);
-    if (spline.valid()) spline.position(0.0, out.q.col(0));
-    out.qd = Eigen::MatrixXd::Zero(n, 1);
-    out.qdd = Eigen::MatrixXd::Zero(n, 1);
-    r.time_scale = 1.0;
+    Eigen::VectorXd rest = Eigen::VectorXd::Zero(n);
+    if (spline.valid()) spline.position(0.0, rest);
+    exec = ExecutableTrajectory(problem_.system, rest);
   } else {
-    const int count = traj.sampleCount(settings_.control_rate);
+    if (!(std::isfinite(rate) && rate > 0.0)) {
+      r.status = PipelineStatus::kRetimingFailed;
+      r.message = std::string("sampling: ") + to_string(TrajectoryStatus::kBadRate);
+      return;
+    }
+    count = traj.sampleCount(rate);
     if (count > settings_.max_samples) {
       r.status = PipelineStatus::kRetimingFailed;
       r.duration = traj.duration();
       r.message = "the retimed trajectory lasts " + std::to_string(traj.duration()) + " s: " +
                   (count == std::numeric_limits<int>::max() ? std::string("too many") : std::to_string(count)) +
-                  " samples at " + std::to_string(settings_.control_rate) + " Hz exceed max_samples = " +
+                  " samples at " + std::to_string(rate) + " Hz exceed max_samples = " +
                   std::to_string(settings_.max_samples) + " (check the velocity and acceleration limits)";
       return;
     }
-    out.time.assign(static_cast<std::size_t>(count), 0.0);
-    out.q.resize(n, count);
-    out.qd.resize(n, count);
-    out.qdd.resize(n, count);
-    const TrajectoryStatus ts = traj.sampleOnGrid(out.time, out.q, out.qd, out.qdd, settings_.control_rate);
-    if (ts != TrajectoryStatus::kOk) {
-      r.status = PipelineStatus::kRetimingFailed;
-      r.message = std::string("sampling: ") + to_string(ts);
-      return;
-    }
-    r.time_scale = traj.gridTimeScale(settings_.control_rate);
+    exec = ExecutableTrajectory(problem_.system, swapped_, std::move(traj), r.executed.charts, rate);
   }
-  r.duration = out.time.back();
-  // Every sample is put exactly on the constraint by the same chart rule that built the executed path; the
-  // spline runs through projected points at resample_step, so the correction is far below what the
-  // finite-difference checks can see.
-  const double lambda = r.time_scale;
-  int segment = 0;
-  for (int k = 0; k < out.size(); ++k) {
-    // The chart the executed path used around this sample: the other one would amplify the spline's tiny
-    // deviation near its singular set.
-    ProjectionChart chart = ProjectionChart::kFollower;
-    if (moving && !r.executed.charts.empty()) {
-      const double tk = k + 1 == out.size() ? traj.duration() : lambda * out.time[static_cast<std::size_t>(k)];
-      segment = spline.findSegment(traj.s(tk), segment);
-      chart = r.executed.charts[std::min(static_cast<std::size_t>(segment), r.executed.charts.size() - 1)];
-    }
-    if (!projectOnManifold(sys, swapped_.get(), out.q.col(k), ws_, chart)) {
+  r.time_scale = exec.timeScale();
+  // The exported samples are the executable trajectory's at the control grid's times: every one exactly on the
+  // constraint by the same chart rule that built the executed path (the spline runs through projected points at
+  // resample_step, so the correction is far below what the finite-difference checks can see).
+  out.time.assign(static_cast<std::size_t>(count), 0.0);
+  out.q.resize(n, count);
+  out.qd.resize(n, count);
+  out.qdd.resize(n, count);
+  for (int k = 0; k < count; ++k) {
+    const double tk = static_cast<double>(k) / rate;
+    out.time[static_cast<std::size_t>(k)] = moving ? tk : 0.0;
+    if (!exec.sample(out.time[static_cast<std::size_t>(k)], out.q.col(k), out.qd.col(k), out.qdd.col(k))) {
       r.status = PipelineStatus::kResidualViolated;
       r.message = "re-solve on the constraint failed at sample " + std::to_string(k) + " (t = " +
                   std::to_string(out.time[static_cast<std::size_t>(k)]) + " s)";
@@ -633,6 +625,7 @@ void Pipeline::retimeSpline(const PathSpline& spline, PipelineResult& r) {
       return;
     }
   }
+  r.duration = out.time.back();
   r.times.sample += since(t);
   t = Clock::now();
   r.acceptance = verifier_.verify(SampleView{out.time, out.q, out.qd, out.qdd}, ws_);

@@ -12,6 +12,7 @@
 
 #include "duet/engine/acceptance.hpp"
 #include "duet/engine/planner.hpp"
+#include "duet/engine/executable_trajectory.hpp"
 #include "duet/engine/executed_path.hpp"
 #include "duet/engine/route_search.hpp"
 #include "duet/engine/problem.hpp"
@@ -129,6 +130,9 @@ struct PipelineResult {
   PlanResult plan;                  ///< raw planner output (path, statistics)
   std::vector<VectorX> path;        ///< the processed path (full states) that was retimed
   SampledTrajectory trajectory;     ///< samples (positions with the follower re-solved)
+  /// The trajectory the samples come from, to sample at any time (a controller's clock, another rate): its
+  /// samples at trajectory.time are trajectory's, bit for bit. Empty unless the run got as far as sampling.
+  ExecutableTrajectory executable;
   double duration = 0.0;            ///< s
   double raw_length = 0.0, length = 0.0;  ///< C-space lengths of the raw and processed paths
   double max_residual_position = 0.0, max_residual_rotation = 0.0;  ///< over all samples (m, rad)
