@@ -13,7 +13,6 @@ ExecutableTrajectory::ExecutableTrajectory(std::shared_ptr<const BimanualSystem>
   if (q.size() != sys_->dof()) throw std::invalid_argument("ExecutableTrajectory: state size differs from the system's");
   rest_ = q;
   ws_ = std::make_unique<SystemWorkspace>(sys_->world());
-  scratch_.resize(sys_->dof());
 }
 
 ExecutableTrajectory::ExecutableTrajectory(std::shared_ptr<const BimanualSystem> sys,
@@ -30,7 +29,6 @@ ExecutableTrajectory::ExecutableTrajectory(std::shared_ptr<const BimanualSystem>
   // The exported grid's last time, computed as the grid computes it (k / rate for k = count - 1).
   duration_ = static_cast<double>(traj_.sampleCount(rate_hz) - 1) / rate_hz;
   ws_ = std::make_unique<SystemWorkspace>(sys_->world());
-  scratch_.resize(sys_->dof());
 }
 
 ExecutableTrajectory::ExecutableTrajectory(const ExecutableTrajectory& other)
@@ -42,8 +40,7 @@ ExecutableTrajectory::ExecutableTrajectory(const ExecutableTrajectory& other)
       rate_hz_(other.rate_hz_),
       lambda_(other.lambda_),
       duration_(other.duration_),
-      ws_(other.sys_ == nullptr ? nullptr : std::make_unique<SystemWorkspace>(other.sys_->world())),
-      scratch_(other.scratch_) {}
+      ws_(other.sys_ == nullptr ? nullptr : std::make_unique<SystemWorkspace>(other.sys_->world())) {}
 
 ExecutableTrajectory& ExecutableTrajectory::operator=(const ExecutableTrajectory& other) {
   if (this != &other) *this = ExecutableTrajectory(other);
@@ -76,7 +73,7 @@ bool ExecutableTrajectory::sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen
   if (sys_ == nullptr || std::isnan(t) || q.size() != dof() || qd.size() != dof() || qdd.size() != dof())
     return false;
   if (!sampleLeaderFollower(t, q, qd, qdd)) return false;
-  if (order == JointOrder::kLeftRight && sys_->leader() != Arm::kLeft) {
+  if (order == JointOrder::kLeftRight) {
     toLeftRight(q);
     toLeftRight(qd);
     toLeftRight(qdd);
@@ -108,11 +105,9 @@ bool ExecutableTrajectory::sampleLeaderFollower(double t, Eigen::Ref<Eigen::Vect
 }
 
 void ExecutableTrajectory::toLeftRight(Eigen::Ref<Eigen::VectorXd> v) {
-  // The leader is the right arm here: [right; left] -> [left; right].
-  const int nL = sys_->leaderDof(), nF = sys_->followerDof();
-  scratch_ = v;
-  v.head(nF) = scratch_.tail(nF);
-  v.tail(nL) = scratch_.head(nL);
+  sys_->toLeftRight(v, left_, right_);  // fixed-capacity vectors: no allocation
+  v.head(left_.size()) = left_;
+  v.tail(right_.size()) = right_;
 }
 
 }  // namespace duet

@@ -86,7 +86,7 @@ class ExecutableTrajectory {
   // Writes the leader/follower sample at t into the given outputs.
   bool sampleLeaderFollower(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qd,
                             Eigen::Ref<Eigen::VectorXd> qdd);
-  // Permutes a leader/follower vector into left/right order in place (scratch_ holds the copy).
+  // Permutes a leader/follower vector into left/right order in place (BimanualSystem::toLeftRight).
   void toLeftRight(Eigen::Ref<Eigen::VectorXd> v);
 
   std::shared_ptr<const BimanualSystem> sys_, swapped_;
@@ -95,7 +95,7 @@ class ExecutableTrajectory {
   Eigen::VectorXd rest_;  // the state of a zero-length trajectory
   double rate_hz_ = 0.0, lambda_ = 1.0, duration_ = 0.0;
   std::unique_ptr<SystemWorkspace> ws_;
-  Eigen::VectorXd scratch_;
+  VectorX left_, right_;  // the arms' parts of a permuted vector
 };
 
 }  // namespace duet
