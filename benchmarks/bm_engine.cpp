@@ -2,6 +2,7 @@
 // median planning time and the success rate as counters. BM_Pipeline/iiwa_shelves/<query>: the whole
 // pipeline (plan, shortcut, retime, 1 kHz samples, verification), same layout.
 // BM_InterpolationStep/<setup>: one predictor-corrector step with its validity check.
+// BM_ExecutableSample/<setup>, BM_ExecutablePositions/<setup>: sampling the executable trajectory (below).
 // BM_Simplify/iiwa_shelves/<query>: the pipeline's shortcutting (Pipeline::simplify, default attempts) on the
 // unwrapped raw planner path of the query (seed 1); a fresh pipeline per iteration (untimed) and no wall-time
 // budget (shortcut attempts only), so every iteration makes the same attempts whatever the machine's load.
@@ -14,6 +15,7 @@
 #include <random>
 
 #include "bm_support.hpp"
+#include "duet/engine/executable_trajectory.hpp"
 #include "duet/engine/pipeline.hpp"
 
 namespace {
@@ -148,6 +150,47 @@ void bmSimplify(benchmark::State& state, const char* from, const char* to) {
   state.counters["length_ratio"] = raw_length > 0.0 ? length / raw_length : 1.0;
 }
 
+// A verified trajectory of each platform: iiwa shelves bottom -> top; UR5 and Gen3 between two random valid
+// states of the obstacle-free scene (the first seed whose plan verifies).
+duet::ExecutableTrajectory executable(const std::string& setup) {
+  if (setup == "dual_iiwa14_shelves") {
+    duet::Pipeline pipe(iiwa());
+    auto r = pipe.run(key(iiwa(), "bottom"), key(iiwa(), "top"));
+    if (r.status != duet::PipelineStatus::kVerified) throw std::runtime_error("iiwa bottom -> top did not verify");
+    return r.executable;
+  }
+  const duet::Problem p = load(setup, setup == "dual_ur5" ? "ur5_none" : "gen3_none", "T1");
+  const duet::BimanualSystem& sys = *p.system;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    std::mt19937_64 rng(seed);
+    duet::SystemWorkspace ws(sys.world(), seed);
+    duet::VectorX a, b, al, ar, bl, br;
+    if (!sys.randomValidState(rng, ws, a) || !sys.randomValidState(rng, ws, b)) continue;
+    sys.toLeftRight(a, al, ar);
+    sys.toLeftRight(b, bl, br);
+    duet::Pipeline pipe(p);
+    auto r = pipe.run(duet::Endpoint::configuration(al, ar), duet::Endpoint::configuration(bl, br));
+    if (r.status == duet::PipelineStatus::kVerified) return r.executable;
+  }
+  throw std::runtime_error("no verified trajectory on " + setup);
+}
+
+// BM_ExecutableSample/<setup>: one ExecutableTrajectory::sample (positions, velocities, accelerations) at times
+// stepping through the whole motion at 1 kHz; BM_ExecutablePositions/<setup>: samplePositions alone.
+void bmExecutable(benchmark::State& state, const char* setup, bool derivatives) {
+  duet::ExecutableTrajectory traj = executable(setup);
+  const int n = traj.dof(), count = traj.sampleCount(1000.0);
+  Eigen::VectorXd q(n), qd(n), qdd(n);
+  int k = 0;
+  for (auto _ : state) {
+    const double t = k / 1000.0;
+    const bool ok = derivatives ? traj.sample(t, q, qd, qdd) : traj.samplePositions(t, q);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(q.data());
+    if (++k == count) k = 0;
+  }
+}
+
 int registerAll() {
   const std::pair<const char*, const char*> queries[] = {{"top", "middle"}, {"middle", "bottom"}, {"bottom", "top"}};
   const char* names[] = {"top_to_middle", "middle_to_bottom", "bottom_to_top"};
@@ -165,6 +208,12 @@ int registerAll() {
   benchmark::RegisterBenchmark("BM_InterpolationStep/dual_iiwa14_shelves", bmInterpolationStep, "dual_iiwa14_shelves", "iiwa_shelves");
   benchmark::RegisterBenchmark("BM_InterpolationStep/dual_gen3", bmInterpolationStep, "dual_gen3", "gen3_sparse");
   benchmark::RegisterBenchmark("BM_InterpolationStep/dual_ur5", bmInterpolationStep, "dual_ur5", "ur5_sparse");
+  for (const char* setup : {"dual_iiwa14_shelves", "dual_ur5", "dual_gen3"}) {
+    benchmark::RegisterBenchmark((std::string("BM_ExecutableSample/") + setup).c_str(), bmExecutable, setup, true)
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark((std::string("BM_ExecutablePositions/") + setup).c_str(), bmExecutable, setup, false)
+        ->Unit(benchmark::kMicrosecond);
+  }
   return 0;
 }
 const int kRegistered = registerAll();

@@ -7,6 +7,7 @@
 
 #include "duet/kinematics/ik_dls.hpp"
 #include "duet/kinematics/ik_factory.hpp"
+#include "duet/kinematics/lie.hpp"
 #include "duet/kinematics/sampling.hpp"
 
 namespace duet {
@@ -111,6 +112,27 @@ Eigen::Isometry3d BimanualSystem::followerTipTarget(const Eigen::Ref<const Vecto
 IkStatus BimanualSystem::lift(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                               SystemWorkspace& ws, VectorX& q_F) const {
   return followerCorrector().solve(followerTipTarget(q_L), seed_F, ws.ik, q_F);
+}
+
+void BimanualSystem::refineLift(const Eigen::Ref<const VectorX>& q_L, VectorX& q_F, SystemWorkspace& ws) const {
+  const Eigen::Isometry3d target = followerTipTarget(q_L);
+  Eigen::Isometry3d X;
+  followerModel().forwardKinematicsAndJacobian(q_F, X, ws.J, JacobianFrame::kBody);
+  Eigen::Isometry3d E;
+  const Eigen::Matrix3d Rt = X.linear().transpose();
+  E.linear().noalias() = Rt * target.linear();
+  E.translation().noalias() = Rt * (target.translation() - X.translation());
+  E.makeAffine();
+  const Vector6 e = se3Log(E);
+  Matrix6 A;
+  A.noalias() = ws.J * ws.J.transpose();
+  A.diagonal().array() += 1e-24;
+  const Eigen::LLT<Matrix6> llt(A);
+  if (llt.info() != Eigen::Success) return;
+  const Vector6 y = llt.solve(e);
+  VectorX step(q_F.size());
+  step.noalias() = ws.J.transpose() * y;
+  if (step.allFinite()) q_F += step;
 }
 
 IkStatus BimanualSystem::liftStep(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,

@@ -25,6 +25,9 @@ ExecutableTrajectory::ExecutableTrajectory(std::shared_ptr<const BimanualSystem>
   if (!(std::isfinite(rate_hz) && rate_hz > 0.0))
     throw std::invalid_argument("ExecutableTrajectory: the control rate must be finite and positive");
   rate_hz_ = rate_hz;
+  x_.resize(sys_->dof());
+  xd_.resize(sys_->dof());
+  xdd_.resize(sys_->dof());
   lambda_ = traj_.gridTimeScale(rate_hz);
   // The exported grid's last time, computed as the grid computes it (k / rate for k = count - 1).
   duration_ = static_cast<double>(traj_.sampleCount(rate_hz) - 1) / rate_hz;
@@ -40,7 +43,10 @@ ExecutableTrajectory::ExecutableTrajectory(const ExecutableTrajectory& other)
       rate_hz_(other.rate_hz_),
       lambda_(other.lambda_),
       duration_(other.duration_),
-      ws_(other.sys_ == nullptr ? nullptr : std::make_unique<SystemWorkspace>(other.sys_->world())) {}
+      ws_(other.sys_ == nullptr ? nullptr : std::make_unique<SystemWorkspace>(other.sys_->world())),
+      x_(other.x_),
+      xd_(other.xd_),
+      xdd_(other.xdd_) {}
 
 ExecutableTrajectory& ExecutableTrajectory::operator=(const ExecutableTrajectory& other) {
   if (this != &other) *this = ExecutableTrajectory(other);
@@ -81,27 +87,51 @@ bool ExecutableTrajectory::sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen
   return true;
 }
 
+bool ExecutableTrajectory::samplePositions(double t, Eigen::Ref<Eigen::VectorXd> q, JointOrder order) {
+  if (sys_ == nullptr || std::isnan(t) || q.size() != dof()) return false;
+  ProjectionChart chart = ProjectionChart::kFollower;
+  if (!project(t, q, chart)) return false;
+  if (order == JointOrder::kLeftRight) toLeftRight(q);
+  return true;
+}
+
+bool ExecutableTrajectory::project(double t, Eigen::Ref<Eigen::VectorXd> q, ProjectionChart& chart) {
+  chart = ProjectionChart::kFollower;
+  if (!traj_.valid()) {
+    q = rest_;
+    return projectOnManifold(*sys_, swapped_.get(), q, *ws_, chart);
+  }
+  // The end exactly (at rest), else the slowed-down time; the same arithmetic as Trajectory::sampleOnGrid.
+  const double tau = t >= duration_ ? traj_.duration() : lambda_ * std::max(0.0, t);
+  traj_.sample(tau, x_, xd_, xdd_);
+  xd_ *= lambda_;
+  xdd_ *= lambda_ * lambda_;
+  // The chart the executed path used around this point: the other one would amplify the spline's tiny
+  // deviation near its singular set.
+  if (!charts_.empty()) {
+    const int segment = traj_.path().findSegment(traj_.s(tau));
+    chart = charts_[std::min(static_cast<std::size_t>(segment), charts_.size() - 1)];
+  }
+  q = x_;
+  if (!projectOnManifold(*sys_, swapped_.get(), q, *ws_, chart)) return false;
+  // The ends stay the path's end states as the re-solve leaves them (the robot's readings as given stay bit for
+  // bit); every other point is refined to round-off.
+  refined_ = tau > 0.0 && tau < traj_.duration();
+  if (refined_) refineProjection(*sys_, swapped_.get(), chart, q, *ws_);
+  return true;
+}
+
 bool ExecutableTrajectory::sampleLeaderFollower(double t, Eigen::Ref<Eigen::VectorXd> q,
                                                 Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> qdd) {
   ProjectionChart chart = ProjectionChart::kFollower;
+  if (!project(t, q, chart)) return false;
   if (!traj_.valid()) {
-    q = rest_;
     qd.setZero();
     qdd.setZero();
-  } else {
-    // The end exactly (at rest), else the slowed-down time; the same arithmetic as Trajectory::sampleOnGrid.
-    const double tau = t >= duration_ ? traj_.duration() : lambda_ * std::max(0.0, t);
-    traj_.sample(tau, q, qd, qdd);
-    qd *= lambda_;
-    qdd *= lambda_ * lambda_;
-    // The chart the executed path used around this point: the other one would amplify the spline's tiny
-    // deviation near its singular set.
-    if (!charts_.empty()) {
-      const int segment = traj_.path().findSegment(traj_.s(tau));
-      chart = charts_[std::min(static_cast<std::size_t>(segment), charts_.size() - 1)];
-    }
+    return true;
   }
-  return projectOnManifold(*sys_, swapped_.get(), q, *ws_, chart);
+  // The re-solved arm's velocity and acceleration are those of its positions, not of the spline's coordinate.
+  return projectMotion(*sys_, swapped_.get(), chart, x_, xd_, xdd_, q, refined_, *ws_, qd, qdd);
 }
 
 void ExecutableTrajectory::toLeftRight(Eigen::Ref<Eigen::VectorXd> v) {

@@ -145,6 +145,7 @@ nlohmann::json trajectoryJson(const Problem& problem, const PipelineResult& r, c
   j["message"] = r.message;
   j["plan_status"] = to_string(r.plan.status);
   j["duration_s"] = r.duration;
+  j["verify_rate_hz"] = r.verify_rate;
   j["raw_path_length"] = r.raw_length;
   j["path_length"] = r.length;
   j["max_residual_position_m"] = r.max_residual_position;
@@ -465,20 +466,20 @@ std::string ros2JointTrajectory(const Problem& problem, const PipelineResult& r,
   const double rate = tr.size() > 1 ? (tr.size() - 1) / (tr.time.back() - tr.time.front()) : 0.0;
   if (points.samples.size() == static_cast<std::size_t>(tr.size())) {
     out += strprintf(
-                  "# points: dense, every control sample (%d at %.6g Hz): exactly the samples the acceptance verified\n"
-                  "#   (residual, position/velocity/acceleration limits, collision with its between-sample guarantee for\n"
-                  "#   motion within a_max dt^2 / 8 of the joint-space line between samples)\n",
-                  tr.size(), rate);
+                  "# points: dense, every control sample (%d at %.6g Hz), each one a sample the acceptance verified at %.6g Hz\n"
+                  "#   (residual, position limits, finite-difference velocity/acceleration, collision with its between-sample\n"
+                  "#   guarantee at that rate); the points' own differences are averages of verified ones, within the limits\n",
+                  tr.size(), rate, r.verify_rate);
   } else {
     const std::string worst =
         points.max_deviation_joint >= 0 ? lr_names[static_cast<std::size_t>(points.max_deviation_joint)] : "none";
     out += strprintf(
-                  "# points: sparse, %zu of the %d verified control samples (%.6g Hz), the nearest to every 1/%.6g s and the last;\n"
-                  "#   each point is a verified sample, bit for bit. Between points only the dense samples were verified.\n"
+                  "# points: sparse, %zu of the %d control samples (%.6g Hz; verified at %.6g Hz), the nearest to every 1/%.6g s\n"
+                  "#   and the last; each point is a verified sample, bit for bit. Between points only the verified samples hold.\n"
                   "#   The quintic through the points' positions, velocities and accelerations (what joint_trajectory_controller\n"
                   "#   interpolates) differs from the verified samples by up to %.3g (rad or m; %s at t = %.6g s), with a\n"
                   "#   constraint residual up to %.3g m, %.3g rad; its limits and collisions are not checked.\n",
-                  points.samples.size(), tr.size(), rate, points.rate, points.max_deviation, worst.c_str(),
+                  points.samples.size(), tr.size(), rate, r.verify_rate, points.rate, points.max_deviation, worst.c_str(),
                   points.max_deviation_time, points.max_residual_position, points.max_residual_rotation);
   }
   out += "{\"header\": {\"stamp\": {\"sec\": 0, \"nanosec\": 0}, \"frame_id\": \"\"},\n \"joint_names\": [";

@@ -607,28 +607,63 @@ void Pipeline::retimeSpline(const PathSpline& spline, PipelineResult& r) {
     exec = ExecutableTrajectory(problem_.system, swapped_, std::move(traj), r.executed.charts, rate);
   }
   r.time_scale = exec.timeScale();
-  // The exported samples are the executable trajectory's at the control grid's times: every one exactly on the
-  // constraint by the same chart rule that built the executed path (the spline runs through projected points at
-  // resample_step, so the correction is far below what the finite-difference checks can see).
-  out.time.assign(static_cast<std::size_t>(count), 0.0);
-  out.q.resize(n, count);
-  out.qd.resize(n, count);
-  out.qdd.resize(n, count);
-  for (int k = 0; k < count; ++k) {
-    const double tk = static_cast<double>(k) / rate;
-    out.time[static_cast<std::size_t>(k)] = moving ? tk : 0.0;
-    if (!exec.sample(out.time[static_cast<std::size_t>(k)], out.q.col(k), out.qd.col(k), out.qdd.col(k))) {
+  // The acceptance runs on the executable trajectory at verify_rate or faster: at the smallest integer multiple
+  // m of the control rate that reaches it, so that every exported sample is one of the verified ones (bit for
+  // bit: the exported times are k / rate, the others j / (m rate)). The exported samples' finite differences
+  // are then averages of verified ones, within the same limits.
+  if (!(std::isfinite(settings_.verify_rate) && settings_.verify_rate > 0.0)) {
+    r.status = PipelineStatus::kRetimingFailed;
+    r.message = "verify_rate must be a finite number of Hz > 0 (value " + std::to_string(settings_.verify_rate) + ")";
+    return;
+  }
+  const int m = (!moving || rate >= settings_.verify_rate)
+                    ? 1
+                    : static_cast<int>(std::min(std::ceil(settings_.verify_rate / rate - 1e-9),
+                                                static_cast<double>(settings_.max_samples)));
+  const double fine_rate = rate * m;
+  const long fine_count = static_cast<long>(count - 1) * m + 1;
+  if (fine_count > settings_.max_samples) {
+    r.status = PipelineStatus::kRetimingFailed;
+    r.duration = exec.duration();
+    r.message = "the retimed trajectory lasts " + std::to_string(exec.duration()) + " s: " +
+                std::to_string(fine_count) + " samples at the verification rate " + std::to_string(fine_rate) +
+                " Hz exceed max_samples = " + std::to_string(settings_.max_samples) +
+                " (check the velocity and acceleration limits)";
+    return;
+  }
+  r.verify_rate = moving ? fine_rate : 0.0;
+  SampledTrajectory& fine = m == 1 ? out : verified_;
+  const int nf = static_cast<int>(fine_count);
+  fine.time.assign(static_cast<std::size_t>(nf), 0.0);
+  fine.q.resize(n, nf);
+  fine.qd.resize(n, nf);
+  fine.qdd.resize(n, nf);
+  for (int j = 0; j < nf; ++j) {
+    const double tj = !moving ? 0.0 : (j % m == 0 ? static_cast<double>(j / m) / rate : static_cast<double>(j) / fine_rate);
+    fine.time[static_cast<std::size_t>(j)] = tj;
+    if (!exec.sample(tj, fine.q.col(j), fine.qd.col(j), fine.qdd.col(j))) {
       r.status = PipelineStatus::kResidualViolated;
-      r.message = "re-solve on the constraint failed at sample " + std::to_string(k) + " (t = " +
-                  std::to_string(out.time[static_cast<std::size_t>(k)]) + " s)";
+      r.message = "re-solve on the constraint failed at t = " + std::to_string(tj) + " s";
       r.times.sample += since(t);
       return;
+    }
+  }
+  if (m > 1) {
+    out.time.assign(static_cast<std::size_t>(count), 0.0);
+    out.q.resize(n, count);
+    out.qd.resize(n, count);
+    out.qdd.resize(n, count);
+    for (int k = 0; k < count; ++k) {
+      out.time[static_cast<std::size_t>(k)] = fine.time[static_cast<std::size_t>(k) * static_cast<std::size_t>(m)];
+      out.q.col(k) = fine.q.col(k * m);
+      out.qd.col(k) = fine.qd.col(k * m);
+      out.qdd.col(k) = fine.qdd.col(k * m);
     }
   }
   r.duration = out.time.back();
   r.times.sample += since(t);
   t = Clock::now();
-  r.acceptance = verifier_.verify(SampleView{out.time, out.q, out.qd, out.qdd}, ws_);
+  r.acceptance = verifier_.verify(SampleView{fine.time, fine.q, fine.qd, fine.qdd}, ws_);
   const AcceptanceReport& a = r.acceptance;
   r.max_residual_position = a.max_residual_position;
   r.max_residual_rotation = a.max_residual_rotation;

@@ -1,7 +1,8 @@
 // A minimal controller-side use of an installed duet: load a shipped setup from the package's robots
 // directory (duet_ROBOTS_DIR, compiled in by CMakeLists.txt), plan a motion from a configuration to a pose, and
 // run the controller's loops on the executable trajectory at 1 kHz and at 250 Hz: no allocation in the loop,
-// every sample on the constraint, the velocities those of the positions. Prints the per-sample times.
+// every sample on the constraint, the velocities and accelerations those of the positions (within 1e-6 of the
+// limits). Prints the per-sample times.
 #include <duet/engine/executable_trajectory.hpp>
 #include <duet/engine/pipeline.hpp>
 #include <duet/engine/problem.hpp>
@@ -14,6 +15,7 @@
 #include <iostream>
 #include <new>
 #include <random>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -71,6 +73,32 @@ bool controlLoop(duet::ExecutableTrajectory& traj, double rate_hz) {
   return allocations == 0 && worst_residual <= 1e-10 && worst_velocity <= lag + 1e-2;
 }
 
+// qd and qdd against the derivatives of the positions themselves: fourth-order central differences (h = 0.2 ms)
+// wherever the stencil stays inside one TOPP-RA interval (the path acceleration switches at gridpoints). Returns
+// the worst |qd - q'| / v_max and |qdd - q''| / a_max.
+std::pair<double, double> derivativeConsistency(duet::ExecutableTrajectory& traj, int draws) {
+  const duet::BimanualSystem& sys = traj.system();
+  const int n = traj.dof();
+  const double h = 2e-4, lambda = traj.timeScale();
+  const auto grid = traj.retimed().gridTimes();
+  const auto interval = [&](double t) { return std::upper_bound(grid.begin(), grid.end(), lambda * t) - grid.begin(); };
+  Eigen::VectorXd q(n), qd(n), qdd(n), scratch(n), st[5];
+  for (auto& v : st) v.resize(n);
+  double worst_v = 0.0, worst_a = 0.0;
+  for (int i = 0; i < draws; ++i) {
+    const double t = 2.0 * h + (traj.duration() - 4.0 * h) * (i + 0.5) / draws;
+    if (interval(t - 2.0 * h) != interval(t + 2.0 * h)) continue;
+    if (!traj.sample(t, q, qd, qdd)) return {1e9, 1e9};
+    for (int k = 0; k < 5; ++k)
+      if (!traj.sample(t + (k - 2) * h, st[k], scratch, scratch)) return {1e9, 1e9};
+    const Eigen::VectorXd v = (st[0] - 8.0 * st[1] + 8.0 * st[3] - st[4]) / (12.0 * h);
+    const Eigen::VectorXd a = (-st[0] + 16.0 * st[1] - 30.0 * st[2] + 16.0 * st[3] - st[4]) / (12.0 * h * h);
+    worst_v = std::max(worst_v, ((v - qd).array().abs() / sys.velocityLimits().array()).maxCoeff());
+    worst_a = std::max(worst_a, ((a - qdd).array().abs() / sys.accelerationLimits().array()).maxCoeff());
+  }
+  return {worst_v, worst_a};
+}
+
 }  // namespace
 
 int main() {
@@ -109,5 +137,7 @@ int main() {
             << " samples at " << traj.controlRate() << " Hz\n";
   const bool ok_1k = controlLoop(traj, 1000.0);
   const bool ok_250 = controlLoop(traj, 250.0);
-  return ok_1k && ok_250 ? 0 : 1;
+  const auto [dv, da] = derivativeConsistency(traj, 2000);
+  std::printf("duet consumer: qd vs the positions' derivative %.2e of v_max, qdd %.2e of a_max\n", dv, da);
+  return ok_1k && ok_250 && dv <= 1e-6 && da <= 1e-6 ? 0 : 1;
 }

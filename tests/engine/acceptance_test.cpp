@@ -283,3 +283,60 @@ TEST_CASE("the same query and seed give bitwise the same trajectory on an idle a
   REQUIRE(loaded.trajectory.q == idle.trajectory.q);
   REQUIRE(loaded.trajectory.qd == idle.trajectory.qd);
 }
+
+TEST_CASE("a low control rate is verified at 1 kHz or finer: the exported samples are every m-th verified one, and "
+          "their differences stay within the limits the verified ones keep", "[acceptance][rate]") {
+  const Problem p = loadSetup("dual_iiwa14_shelves", "iiwa_shelves");
+  const BimanualSystem& sys = *p.system;
+  for (const double rate : {100.0, 7.0, 1.0}) {
+    PipelineSettings s;
+    s.control_rate = rate;
+    s.planner.time_limit = 30.0;
+    Pipeline pipe(p, s);
+    const PipelineResult r = pipe.run(keyConfiguration(p, "bottom"), keyConfiguration(p, "top"));
+    INFO(rate << " Hz: " << to_string(r.status) << " " << r.message);
+    REQUIRE(r.status == PipelineStatus::kVerified);
+    // The verification rate: the smallest multiple of the control rate at or above 1 kHz.
+    const double m = std::ceil(1000.0 / rate - 1e-9);
+    CHECK(r.verify_rate == rate * m);
+    CHECK(r.verify_rate >= 1000.0);
+    // The exported samples are the executable trajectory's at k / rate, the end on the grid.
+    ExecutableTrajectory exec = r.executable;
+    REQUIRE(r.trajectory.size() == exec.sampleCount(rate));
+    const int n = sys.dof();
+    Eigen::VectorXd q(n), qd(n), qdd(n);
+    for (int k = 0; k < r.trajectory.size(); ++k) {
+      REQUIRE(r.trajectory.time[static_cast<std::size_t>(k)] == (k + 1 == r.trajectory.size() ? exec.duration() : k / rate));
+      REQUIRE(exec.sample(r.trajectory.time[static_cast<std::size_t>(k)], q, qd, qdd));
+      REQUIRE(q == r.trajectory.q.col(k));
+    }
+    // What the acceptance proved is what a fresh verifier finds on the executable trajectory at verify_rate
+    // (written out independently of the pipeline's sampling loop).
+    const int count = exec.sampleCount(r.verify_rate);
+    REQUIRE(count == static_cast<int>((r.trajectory.size() - 1) * m) + 1);
+    SampledTrajectory fine;
+    fine.time.resize(static_cast<std::size_t>(count));
+    fine.q.resize(n, count);
+    fine.qd.resize(n, count);
+    fine.qdd.resize(n, count);
+    for (int j = 0; j < count; ++j) {
+      const double t = j % static_cast<int>(m) == 0 ? (j / static_cast<int>(m)) / rate : j / r.verify_rate;
+      fine.time[static_cast<std::size_t>(j)] = t;
+      REQUIRE(exec.sample(t, fine.q.col(j), fine.qd.col(j), fine.qdd.col(j)));
+    }
+    SystemWorkspace ws(sys.world());
+    TrajectoryVerifier verifier(sys, s.acceptance);
+    const AcceptanceReport fresh = verifier.verify(SampleView{fine.time, fine.q, fine.qd, fine.qdd}, ws);
+    CHECK(fresh.failed == AcceptanceCheck::kPassed);
+    CHECK(fresh.max_velocity_ratio == r.max_velocity_ratio);
+    CHECK(fresh.max_acceleration_ratio == r.max_acceleration_ratio);
+    // The exported samples' own differences (each an average of verified ones) stay within the limits.
+    const Differences d = differences(sys, r.trajectory);
+    CHECK(d.velocity <= 1.0);
+    CHECK(d.acceleration <= 1.0);
+    CHECK(d.step <= 1.0);
+    const Differences df = differences(sys, fine);
+    CHECK(d.velocity <= df.velocity + 1e-9);
+    CHECK(d.acceleration <= df.acceleration + 1e-9);
+  }
+}

@@ -2,6 +2,7 @@
 // any other time its positions are on the constraint and within the limits, its velocities those of the
 // positions, both arm orders agree, and sampling allocates nothing.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -113,15 +114,22 @@ TEST_CASE("between the exported samples the executable trajectory stays on the c
     const int n = exec.dof();
     INFO("leader " << to_string(sys.leader()) << ", " << n << " joints, " << exec.duration() << " s");
     const Eigen::VectorXd vmax = sys.velocityLimits(), amax = sys.accelerationLimits();
-    Eigen::VectorXd q(n), qd(n), qdd(n), qa(n), qb(n), scratch(n), qlr(n), qdlr(n), qddlr(n);
+    Eigen::VectorXd q(n), qd(n), qdd(n), scratch(n), qlr(n), qdlr(n), qddlr(n);
     std::uniform_real_distribution<double> time(0.0, exec.duration());
-    const double h = 1e-5;  // s: central differences of the positions
-    double worst_velocity = 0.0, worst_acceleration_fraction = 0.0;
-    int acceleration_misses = 0;
+    // The positions' derivatives by fourth-order central differences (h = 0.2 ms: rounding ~1e-7 rad/s^2,
+    // truncation ~h^4), where the stencil stays inside one TOPP-RA interval (the path acceleration switches at
+    // gridpoints: the positions are C1, not C2, there) and one spline segment (its third derivative jumps at
+    // the knots).
+    const double h = 2e-4;
+    const double lambda = exec.timeScale();
+    double worst_velocity = 0.0, worst_acceleration = 0.0;
     double worst_v_ratio = 0.0, worst_a_ratio = 0.0;
     const int draws = 400;
+    int smooth = 0;
+    Eigen::VectorXd stencil[5] = {Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n),
+                                  Eigen::VectorXd(n)};
     for (int i = 0; i < draws; ++i) {
-      const double t = std::clamp(time(rng), h, exec.duration() - h);
+      const double t = std::clamp(time(rng), 2.0 * h, exec.duration() - 2.0 * h);
       REQUIRE(exec.sample(t, q, qd, qdd));
       const ConstraintResidual res = sys.residual(q);
       REQUIRE(res.position_error <= 1e-10);
@@ -129,18 +137,21 @@ TEST_CASE("between the exported samples the executable trajectory stays on the c
       REQUIRE(limitExcess(sys, q) <= 1e-9);
       worst_v_ratio = std::max(worst_v_ratio, (qd.array().abs() / vmax.array()).maxCoeff());
       worst_a_ratio = std::max(worst_a_ratio, (qdd.array().abs() / amax.array()).maxCoeff());
-      // The exported velocity is the derivative of the exported positions (the re-solved arm's included).
-      REQUIRE(exec.sample(t + h, qa, scratch, scratch));
-      REQUIRE(exec.sample(t - h, qb, scratch, scratch));
-      const Eigen::VectorXd v = (qa - qb) / (2.0 * h);
-      worst_velocity = std::max(worst_velocity, ((v - qd).array().abs() / vmax.array()).maxCoeff());
-      // The acceleration is the derivative of the velocity away from TOPP-RA's switches (piecewise constant
-      // path acceleration: a switch within h of t is rare, not never).
-      Eigen::VectorXd vd_a(n), vd_b(n);
-      REQUIRE(exec.sample(t + 1e-7, qa, vd_a, scratch));
-      REQUIRE(exec.sample(t - 1e-7, qb, vd_b, scratch));
-      const double miss = (((vd_a - vd_b) / 2e-7 - qdd).array().abs() / amax.array()).maxCoeff();
-      if (miss > 1e-3) ++acceleration_misses;
+      const auto grid = exec.retimed().gridTimes();
+      const auto interval = [&](double tau) { return std::upper_bound(grid.begin(), grid.end(), tau) - grid.begin(); };
+      const auto segment = [&](double tau) { return exec.retimed().path().findSegment(exec.retimed().s(tau)); };
+      if (interval(lambda * (t - 2.0 * h)) == interval(lambda * (t + 2.0 * h)) &&
+          segment(lambda * (t - 2.0 * h)) == segment(lambda * (t + 2.0 * h))) {
+        // The exported velocity and acceleration are the derivatives of the exported positions (the re-solved
+        // arm's included).
+        for (int k = 0; k < 5; ++k) REQUIRE(exec.sample(t + (k - 2) * h, stencil[k], scratch, scratch));
+        const Eigen::VectorXd v = (stencil[0] - 8.0 * stencil[1] + 8.0 * stencil[3] - stencil[4]) / (12.0 * h);
+        const Eigen::VectorXd a =
+            (-stencil[0] + 16.0 * stencil[1] - 30.0 * stencil[2] + 16.0 * stencil[3] - stencil[4]) / (12.0 * h * h);
+        worst_velocity = std::max(worst_velocity, ((v - qd).array().abs() / vmax.array()).maxCoeff());
+        worst_acceleration = std::max(worst_acceleration, ((a - qdd).array().abs() / amax.array()).maxCoeff());
+        ++smooth;
+      }
       // Left/right order: the same sample with the arms' blocks in left-then-right order.
       REQUIRE(exec.sample(t, qlr, qdlr, qddlr, JointOrder::kLeftRight));
       VectorX l, r;
@@ -152,14 +163,12 @@ TEST_CASE("between the exported samples the executable trajectory stays on the c
       sys.toLeftRight(qdd, l, r);
       REQUIRE(qddlr.tail(r.size()) == r);
     }
-    worst_acceleration_fraction = static_cast<double>(acceleration_misses) / draws;
-    WARN("velocity vs the positions' differences " << worst_velocity << " of v_max; acceleration misses "
-         << worst_acceleration_fraction << "; |qd|/v_max " << worst_v_ratio << ", |qdd|/a_max " << worst_a_ratio);
-    // The velocities are the executed spline's, through points projected every resample_step: within the
-    // acceptance's consistency bound of the positions' derivative (measured: 1e-4 to 2e-3 of v_max), where the
-    // spline of the unprojected path was off by up to a tenth of v_max on the re-solved arm.
-    CHECK(worst_velocity <= PipelineSettings{}.acceptance.velocity_consistency);
-    CHECK(worst_acceleration_fraction <= 0.02);
+    WARN("qd vs the positions' derivative " << worst_velocity << " of v_max, qdd " << worst_acceleration
+         << " of a_max (" << smooth << " of " << draws << " draws away from a switch); |qd|/v_max " << worst_v_ratio
+         << ", |qdd|/a_max " << worst_a_ratio);
+    CHECK(smooth >= draws / 10);
+    CHECK(worst_velocity <= 1e-6);
+    CHECK(worst_acceleration <= 1e-6);
     const auto names = exec.jointNames(JointOrder::kLeftRight);
     REQUIRE(static_cast<int>(names.size()) == n);
     CHECK(names.front().rfind("left/", 0) == 0);

@@ -410,7 +410,7 @@ TEST_CASE("duet plan --format ros2 writes one JointTrajectory per arm with the s
   CHECK_THAT(sout.str(), Catch::Contains("waypoints:"));
   const Ros2File f = readRos2(sdir + "/trajectory_left.ros2.yaml");
   CHECK_THAT(f.header, Catch::Contains("sparse"));
-  CHECK_THAT(f.header, Catch::Contains("Between points only the dense samples were verified"));
+  CHECK_THAT(f.header, Catch::Contains("Between points only the verified samples hold"));
   CHECK_THAT(f.header, Catch::Contains("not checked"));
   // Compared with this run's own dense samples: two runs agree bit for bit only while no wall-clock cap
   // binds, and under a sanitizer build the shortcut cap does.
@@ -578,4 +578,31 @@ TEST_CASE("duet plan's defaults give the iiwa shelves queries the path quality o
     std::sort(bench.begin(), bench.end());
     CHECK(by_default <= 1.1 * bench[1]);
   }
+}
+
+TEST_CASE("duet plan at a 100 Hz control rate exports 100 Hz samples that were verified at 1 kHz, and says so") {
+  const std::string dir = tempDir("rate100");
+  std::ifstream in(test::robotsPath("queries/demo_tray.json"));
+  nlohmann::json query = nlohmann::json::parse(in);
+  query["setup"] = test::robotsPath("setups/dual_gen3.json");
+  query["scene"] = test::robotsPath("scenes/gen3_sparse.json");
+  query["options"]["control_rate"] = 100;
+  const std::string file = dir + "/query.json";
+  {
+    std::ofstream q(file);
+    q << query.dump(1);
+  }
+  PlanOptions opt{dir, false, "", true};
+  std::ostringstream out, err;
+  const int code = runPlan(file, opt, robotsDir(), out, err);
+  INFO(out.str() << err.str());
+  REQUIRE(code == kExitOk);
+  CHECK_THAT(out.str(), Catch::Contains("verified at 1000 Hz"));
+  std::ifstream jin(dir + "/trajectory.json");
+  const nlohmann::json j = nlohmann::json::parse(jin);
+  CHECK(j.at("verify_rate_hz").get<double>() == 1000.0);
+  const auto& time = j.at("time");
+  REQUIRE(time.size() > 3);
+  CHECK(time[1].get<double>() == Approx(0.01).margin(1e-12));
+  CHECK(j.at("status") == "verified");
 }

@@ -344,7 +344,16 @@ inline std::string summarize(const PipelineResult& r) {
        << " replans\n";
   for (std::size_t k = 0; k < r.failed_attempts.size(); ++k)
     os << "attempt " << k + 1 << ":     " << r.failed_attempts[k] << "\n";
-  os << "duration:      " << r.duration << " s (" << r.trajectory.size() << " samples)\n";
+  os << "duration:      " << r.duration << " s (" << r.trajectory.size() << " samples";
+  if (r.verify_rate > 0.0 && r.trajectory.size() > 1) {
+    const double rate = (r.trajectory.size() - 1) / r.duration;
+    if (r.verify_rate > rate * (1.0 + 1e-9)) {
+      char buf[48];
+      std::snprintf(buf, sizeof buf, "; verified at %.6g Hz", r.verify_rate);
+      os << buf;
+    }
+  }
+  os << ")\n";
   os.unsetf(std::ios::fixed);
   os.precision(3);
   os << "max residual:  " << r.max_residual_position << " m, " << r.max_residual_rotation << " rad\n";

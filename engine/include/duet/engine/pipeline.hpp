@@ -59,7 +59,12 @@ struct PipelineSettings {
   /// s, wall-time cap of shortcutting (and of tightening). The attempts are the budget: the cap only stops a
   /// run on a machine far slower than expected, and a run that hits it says so (PipelineResult::capped).
   double shortcut_time_limit = 2.0;
-  double control_rate = kDefaultControlRate;  ///< Hz
+  double control_rate = kDefaultControlRate;  ///< Hz of the exported samples
+  /// Hz: the acceptance always runs at least this finely, whatever the control rate: on the executable trajectory
+  /// sampled at the smallest integer multiple of control_rate that reaches it (every exported sample is one of
+  /// the verified ones, and the exported finite differences are averages of verified ones). A 100 Hz or a 1 Hz
+  /// export is verified at 1 kHz, with the between-sample guarantee of the acceptance at that rate.
+  double verify_rate = 1000.0;
   /// Largest number of samples a trajectory may have (600 000 = 10 min at 1 kHz, ~200 MB for 14 joints):
   /// a longer one (e.g. from absurdly small velocity limits) is refused with kRetimingFailed before any
   /// sample storage is allocated.
@@ -151,7 +156,10 @@ struct PipelineResult {
   int repairs_padded = 0;           ///< of those, made on the padded world (after route search there)
   int slowdowns = 0;                ///< retimings with scaled limits after a sampled limit excess
   double time_scale = 1.0;          ///< the uniform slow-down that put the end on the control grid (<= 1)
-  AcceptanceReport acceptance;      ///< the final acceptance of the exported samples (the last attempt's)
+  /// Hz the acceptance ran at (a multiple of the control rate, >= verify_rate; 0 at rest). What it proved holds
+  /// at every verify_rate sample; the exported samples are every (verify_rate / control_rate)-th of them.
+  double verify_rate = 0.0;
+  AcceptanceReport acceptance;      ///< the final acceptance at verify_rate (the last attempt's)
   ExecutedPathReport executed;      ///< the spline of the executed motion the retimer bounded
   /// A wall-clock cap (planner time limit, shortcut or repair caps) stopped a stage: the result then depends on
   /// the machine's speed. Names the stages.
@@ -234,6 +242,7 @@ class Pipeline {
   std::unique_ptr<SystemWorkspace> route_ws_;
   std::mt19937_64 rng_;
   ToppraWorkspace toppra_ws_;
+  SampledTrajectory verified_;  // the acceptance's samples when they are finer than the exported ones
   TrajectoryVerifier verifier_;
   std::string capped_;  // stages of the current process() stopped by a wall-clock cap
   void noteCap(const char* stage);
