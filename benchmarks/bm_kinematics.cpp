@@ -1,13 +1,18 @@
 // BM_Fk/<robot>, BM_Jacobian/<robot>: tip-link forward kinematics and the spatial Jacobian, over a
-// pre-generated buffer of random configurations within limits.
+// pre-generated buffer of random configurations within limits. BM_FkLegacy/<robot>, BM_JacobianLegacy/<robot>:
+// the same on the routine the model used before its chain was specialised (tests/support/fk_reference.hpp),
+// for a ratio measured in one run. BM_SinCos/<robot>: the sine and cosine of every joint alone (the part of
+// FK no chain arrangement removes).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "duet/kinematics/robot_model.hpp"
 #include "duet/kinematics/sampling.hpp"
+#include "fk_reference.hpp"
 
 namespace {
 
@@ -55,10 +60,54 @@ void bmJacobian(benchmark::State& state, const Robot* r) {
   }
 }
 
+void bmFkLegacy(benchmark::State& state, const Robot* r) {
+  const duet::RobotModel m = loadRobot(*r);
+  const duet::test::LegacyKinematics legacy(m);
+  const auto qs = configs(m, 1024);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    Eigen::Isometry3d X = legacy.forwardKinematics(qs[i++ & 1023]);
+    benchmark::DoNotOptimize(X);
+  }
+}
+
+void bmJacobianLegacy(benchmark::State& state, const Robot* r) {
+  const duet::RobotModel m = loadRobot(*r);
+  const duet::test::LegacyKinematics legacy(m);
+  const auto qs = configs(m, 1024);
+  duet::Matrix6X J;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    legacy.jacobian(qs[i++ & 1023], J, duet::JacobianFrame::kSpatial);
+    benchmark::DoNotOptimize(J);
+  }
+}
+
+void bmSinCos(benchmark::State& state, const Robot* r) {
+  const duet::RobotModel m = loadRobot(*r);
+  const auto qs = configs(m, 1024);
+  const int n = m.dof();
+  double s[duet::kMaxDof];
+  double c[duet::kMaxDof];
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const duet::VectorX& q = qs[i++ & 1023];
+    for (int k = 0; k < n; ++k) {
+      s[k] = std::sin(q[k]);
+      c[k] = std::cos(q[k]);
+    }
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(c);
+  }
+}
+
 int registerAll() {
   for (const Robot& r : kRobots) {
     benchmark::RegisterBenchmark((std::string("BM_Fk/") + r.name).c_str(), bmFk, &r);
     benchmark::RegisterBenchmark((std::string("BM_Jacobian/") + r.name).c_str(), bmJacobian, &r);
+    benchmark::RegisterBenchmark((std::string("BM_FkLegacy/") + r.name).c_str(), bmFkLegacy, &r);
+    benchmark::RegisterBenchmark((std::string("BM_JacobianLegacy/") + r.name).c_str(), bmJacobianLegacy, &r);
+    benchmark::RegisterBenchmark((std::string("BM_SinCos/") + r.name).c_str(), bmSinCos, &r);
   }
   return 0;
 }
