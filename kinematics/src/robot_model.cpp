@@ -1,6 +1,8 @@
 #include "duet/kinematics/robot_model.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 
@@ -30,7 +32,8 @@ void RobotModel::finalize() {
   sampling_lower_.resize(n);
   sampling_upper_.resize(n);
   continuous_.resize(n);
-  fast_.clear();
+  steps_.clear();
+  link_steps_.clear();
   for (int i = 0; i < n; ++i) {
     const JointInfo& j = joints_[static_cast<std::size_t>(i)];
     lower_[i] = j.lower;
@@ -40,15 +43,9 @@ void RobotModel::finalize() {
     continuous_[i] = j.type == JointType::kContinuous;
     sampling_lower_[i] = continuous_[i] ? -M_PI : j.lower;
     sampling_upper_[i] = continuous_[i] ? M_PI : j.upper;
-    FastJoint f;
-    f.R_PJ = j.X_PJ.linear();
-    f.p_PJ = j.X_PJ.translation();
-    f.axis = j.axis;
-    f.identity_rotation = f.R_PJ.isIdentity(0.0);
-    f.axis_z = j.axis == Eigen::Vector3d::UnitZ();
-    f.prismatic = j.type == JointType::kPrismatic;
-    fast_.push_back(f);
+    steps_.push_back(makeStep(j.X_PJ, &j.axis, j.type == JointType::kPrismatic));
   }
+  for (const LinkInfo& L : links_) link_steps_.push_back(makeStep(L.X_JL, nullptr, false));
 }
 
 bool RobotModel::withinLimits(const Eigen::Ref<const VectorX>& q, double tol) const {
@@ -75,31 +72,365 @@ void RobotModel::setAccelerationLimits(const Eigen::Ref<const VectorX>& a) {
   }
 }
 
-// Output frames (R[i], p[i]) of joints 0..last in the base frame. The axis of joint i in the base frame is
-// R[i] * axis_i and passes through p[i].
-void RobotModel::jointFrames(const Eigen::Ref<const VectorX>& q, int last, Eigen::Matrix3d* R,
-                             Eigen::Vector3d* p) const {
-  Eigen::Matrix3d Rc = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d pc = Eigen::Vector3d::Zero();
-  for (int i = 0; i <= last; ++i) {
-    const FastJoint& f = fast_[static_cast<std::size_t>(i)];
-    pc += Rc * f.p_PJ;
-    if (!f.identity_rotation) Rc = Rc * f.R_PJ;
-    if (f.prismatic) {
-      pc += Rc * (f.axis * q[i]);
-    } else if (f.axis_z) {
-      const double c = std::cos(q[i]);
-      const double s = std::sin(q[i]);
-      const Eigen::Vector3d c0 = Rc.col(0);
-      Rc.col(0) = c * c0 + s * Rc.col(1);
-      Rc.col(1) = c * Rc.col(1) - s * c0;
-    } else {
-      Rc = Rc * Eigen::AngleAxisd(q[i], f.axis).toRotationMatrix();
-    }
-    R[i] = Rc;
-    p[i] = pc;
+// ---------------------------------------------------------------------------------------------------------------
+// The chain. The running frame (R, p) lives in registers (Frame below; stored column-major, R[3 * col + row], only
+// at the ends); each moving joint is one step p += R t; R = R F R_axis(q) whose arithmetic keeps only the
+// structurally non-zero terms of F and t (docs/robots.md, "Forward kinematics and Jacobian", counts them). For
+// the same R the kept terms add in the same order as a dense product would, so dropping exact zeros changes no
+// bit; only the entries of F within kSnap of 0 or +-1 (the rounding residue of rpy angles such as pi/2) are moved
+// onto those values. The sines and cosines of all joints come first, two at a time (sinCosAll).
+
+namespace {
+
+constexpr double kSnap = 1e-15;
+
+double snapEntry(double x) {
+  if (std::abs(x) <= kSnap) return 0.0;
+  if (std::abs(x - 1.0) <= kSnap) return 1.0;
+  if (std::abs(x + 1.0) <= kSnap) return -1.0;
+  return x;
+}
+
+// GCC / Clang vector extension: two doubles in one SSE2 register, element-wise IEEE arithmetic (the same bits
+// as scalar code).
+typedef double V2 __attribute__((vector_size(16)));
+typedef std::uint64_t U2 __attribute__((vector_size(16)));
+
+// sin and cos of two arguments at once, for |x| <= kSinCosMax. Reduction x = k pi/2 + r with pi/2 in three parts
+// (hi and mid carry 33 significant bits, so k hi and k mid are exact for |k| < 2^20 and x - k hi is exact), then
+// the Taylor series of sin to r^17 and of cos to r^16 on |r| <= pi/4 (the first omitted terms are below
+// 3e-18 of the result). k comes from the low bits of x 2/pi + 1.5 2^52 (round to nearest); its last two bits
+// pick the quadrant by swapping the two series and flipping sign bits. Within 2 ulp of the C library's sin and
+// cos (2e-16 absolute); deterministic (no library call, no FMA contraction in ISO C++ mode).
+constexpr double kSinCosMax = 1e5;
+constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
+constexpr double kPio2Hi = 0x1.921fb544p+0;
+constexpr double kPio2Mid = 0x1.0b4611a6p-34;
+constexpr double kPio2Lo = 0x1.3198a2e037073p-69;
+constexpr double kRound = 0x1.8p52;
+constexpr double kS3 = -1.0 / 6.0, kS5 = 1.0 / 120.0, kS7 = -1.0 / 5040.0, kS9 = 1.0 / 362880.0,
+                 kS11 = -1.0 / 39916800.0, kS13 = 1.0 / 6227020800.0, kS15 = -1.0 / 1307674368000.0,
+                 kS17 = 1.0 / 355687428096000.0;
+constexpr double kC2 = -1.0 / 2.0, kC4 = 1.0 / 24.0, kC6 = -1.0 / 720.0, kC8 = 1.0 / 40320.0,
+                 kC10 = -1.0 / 3628800.0, kC12 = 1.0 / 479001600.0, kC14 = -1.0 / 87178291200.0,
+                 kC16 = 1.0 / 20922789888000.0;
+
+[[gnu::always_inline]] inline void sinCos2(V2 x, V2& s, V2& c) {
+  const V2 y = x * kTwoOverPi + kRound;
+  const V2 k = y - kRound;
+  const U2 kbits = std::bit_cast<U2>(y);
+  const V2 r = ((x - k * kPio2Hi) - k * kPio2Mid) - k * kPio2Lo;
+  const V2 r2 = r * r;
+  const V2 ps =
+      r + r * r2 * (kS3 + r2 * (kS5 + r2 * (kS7 + r2 * (kS9 + r2 * (kS11 + r2 * (kS13 + r2 * (kS15 + r2 * kS17)))))));
+  const V2 pc =
+      1.0 + r2 * (kC2 + r2 * (kC4 + r2 * (kC6 + r2 * (kC8 + r2 * (kC10 + r2 * (kC12 + r2 * (kC14 + r2 * kC16)))))));
+  const U2 swap = -(kbits & 1u);  // odd quadrant: sin x = +-cos r, cos x = -+sin r
+  const U2 psu = std::bit_cast<U2>(ps);
+  const U2 pcu = std::bit_cast<U2>(pc);
+  const U2 su = ((pcu & swap) | (psu & ~swap)) ^ ((kbits & 2u) << 62);
+  const U2 cu = ((psu & swap) | (pcu & ~swap)) ^ (((kbits + 1u) & 2u) << 62);
+  s = std::bit_cast<V2>(su);
+  c = std::bit_cast<V2>(cu);
+}
+
+// s[i], c[i] = sin q[i], cos q[i] for i < n; s and c hold n rounded up to even. Arguments beyond kSinCosMax (and
+// non-finite ones) go to the C library.
+inline void sinCosAll(const double* q, int n, double* s, double* c) {
+  bool wide = false;
+  for (int i = 0; i < n; i += 2) {
+    const double a = q[i];
+    const double b = i + 1 < n ? q[i + 1] : 0.0;
+    const bool wa = !(std::abs(a) <= kSinCosMax);
+    const bool wb = !(std::abs(b) <= kSinCosMax);
+    wide = wide || wa || wb;
+    V2 sv, cv;
+    sinCos2(V2{wa ? 0.0 : a, wb ? 0.0 : b}, sv, cv);
+    s[i] = sv[0];
+    c[i] = cv[0];
+    s[i + 1] = sv[1];
+    c[i + 1] = cv[1];
+  }
+  if (wide)
+    for (int i = 0; i < n; ++i)
+      if (!(std::abs(q[i]) <= kSinCosMax)) {
+        s[i] = std::sin(q[i]);
+        c[i] = std::cos(q[i]);
+      }
+}
+
+// The running frame as named scalars (no arrays), so that the compiler keeps it in registers through the
+// chain: columns c[0..2] of R and the origin p.
+// x and y share one SSE2 register.
+struct V3 {
+  V2 xy;
+  double z;
+  [[nodiscard]] double x() const { return xy[0]; }
+  [[nodiscard]] double y() const { return xy[1]; }
+};
+[[gnu::always_inline]] inline V3 operator*(double a, const V3& v) { return {a * v.xy, a * v.z}; }
+[[gnu::always_inline]] inline V3 operator+(const V3& a, const V3& b) { return {a.xy + b.xy, a.z + b.z}; }
+[[gnu::always_inline]] inline V3 operator-(const V3& a, const V3& b) { return {a.xy - b.xy, a.z - b.z}; }
+
+struct Frame {
+  V3 c0, c1, c2, p;
+};
+template <int K>
+[[gnu::always_inline]] inline V3& col(Frame& f) {
+  if constexpr (K == 0) return f.c0;
+  else if constexpr (K == 1) return f.c1;
+  else return f.c2;
+}
+
+// p += R t, for the components of t in Mask (in index order, as the dense product adds them).
+template <int Mask>
+[[gnu::always_inline]] inline void translate(Frame& f, const double* t) {
+  if constexpr ((Mask & 1) != 0) {
+    V3 v = t[0] * f.c0;
+    if constexpr ((Mask & 2) != 0) v = v + t[1] * f.c1;
+    if constexpr ((Mask & 4) != 0) v = v + t[2] * f.c2;
+    f.p = f.p + v;
+  } else if constexpr ((Mask & 2) != 0) {
+    V3 v = t[1] * f.c1;
+    if constexpr ((Mask & 4) != 0) v = v + t[2] * f.c2;
+    f.p = f.p + v;
+  } else if constexpr ((Mask & 4) != 0) {
+    f.p = f.p + t[2] * f.c2;
   }
 }
+
+[[gnu::always_inline]] inline void translateAny(int mask, Frame& f, const double* t) {
+  switch (mask) {
+    case 1: translate<1>(f, t); break;
+    case 2: translate<2>(f, t); break;
+    case 3: translate<3>(f, t); break;
+    case 4: translate<4>(f, t); break;
+    case 5: translate<5>(f, t); break;
+    case 6: translate<6>(f, t); break;
+    case 7: translate<7>(f, t); break;
+    default: break;
+  }
+}
+
+// R = R Rz(q): columns 0 and 1 turn, column 2 (the axis) stays.
+[[gnu::always_inline]] inline void rotateZ(Frame& f, double c, double s) {
+  const V3 x = f.c0;
+  const V3 y = f.c1;
+  f.c0 = c * x + s * y;
+  f.c1 = c * y - s * x;
+}
+
+// R = R F Rz(q) with F.col(k) = g[k] e_Pk: the permutation moves no number and its signs go into the
+// coefficients (c g0, s g1, ...), which gives the same bits as multiplying the permuted columns.
+template <int P0, int P1, int P2>
+[[gnu::always_inline]] inline void permZ(Frame& f, const double* g, double c, double s) {
+  const double c0 = c * g[0], s0 = s * g[0], c1 = c * g[1], s1 = s * g[1], g2 = g[2];
+  const V3 a = col<P0>(f);
+  const V3 b = col<P1>(f);
+  const V3 z = col<P2>(f);
+  f.c0 = c0 * a + s1 * b;
+  f.c1 = c1 * b - s0 * a;
+  f.c2 = g2 * z;
+}
+
+[[gnu::always_inline]] inline void permZAny(const std::uint8_t* P, Frame& f, const double* g, double c, double s) {
+  switch (P[0] * 3 + P[1]) {
+    case 1: permZ<0, 1, 2>(f, g, c, s); break;
+    case 2: permZ<0, 2, 1>(f, g, c, s); break;
+    case 3: permZ<1, 0, 2>(f, g, c, s); break;
+    case 5: permZ<1, 2, 0>(f, g, c, s); break;
+    case 6: permZ<2, 0, 1>(f, g, c, s); break;
+    default: permZ<2, 1, 0>(f, g, c, s); break;
+  }
+}
+
+// R = R F with F.col(K0) = F(J0, K0) e_J0 (a unit column), the other two columns in the plane of the other
+// two axes: 12 multiplications instead of 27.
+template <int J0, int K0>
+[[gnu::always_inline]] inline void plane(Frame& f, const double* F) {
+  constexpr int J1 = J0 == 0 ? 1 : 0, J2 = J0 == 2 ? 1 : 2;
+  constexpr int K1 = K0 == 0 ? 1 : 0, K2 = K0 == 2 ? 1 : 2;
+  const double g = F[3 * K0 + J0];
+  const double a1 = F[3 * K1 + J1], b1 = F[3 * K1 + J2], a2 = F[3 * K2 + J1], b2 = F[3 * K2 + J2];
+  const V3 x = col<J1>(f);
+  const V3 y = col<J2>(f);
+  const V3 z = col<J0>(f);
+  col<K1>(f) = a1 * x + b1 * y;
+  col<K2>(f) = a2 * x + b2 * y;
+  col<K0>(f) = g * z;
+}
+
+[[gnu::always_inline]] inline void planeAny(int j0, int k0, Frame& f, const double* F) {
+  switch (j0 * 3 + k0) {
+    case 0: plane<0, 0>(f, F); break;
+    case 1: plane<0, 1>(f, F); break;
+    case 2: plane<0, 2>(f, F); break;
+    case 3: plane<1, 0>(f, F); break;
+    case 4: plane<1, 1>(f, F); break;
+    case 5: plane<1, 2>(f, F); break;
+    case 6: plane<2, 0>(f, F); break;
+    case 7: plane<2, 1>(f, F); break;
+    default: plane<2, 2>(f, F); break;
+  }
+}
+
+// R = R F, dense.
+[[gnu::always_inline]] inline void dense(Frame& f, const double* F) {
+  const V3 x = f.c0, y = f.c1, z = f.c2;
+  f.c0 = F[0] * x + F[1] * y + F[2] * z;
+  f.c1 = F[3] * x + F[4] * y + F[5] * z;
+  f.c2 = F[6] * x + F[7] * y + F[8] * z;
+}
+
+// R.col(k) = g[k] R.col(P[k]) (run-time indices: links only, once per call).
+inline void perm(Frame& f, const std::uint8_t* P, const double* g) {
+  const V3 in[3] = {f.c0, f.c1, f.c2};
+  f.c0 = g[0] * in[P[0]];
+  f.c1 = g[1] * in[P[1]];
+  f.c2 = g[2] * in[P[2]];
+}
+
+inline Frame load(const double* R, const double* p) {
+  return {{V2{R[0], R[1]}, R[2]}, {V2{R[3], R[4]}, R[5]}, {V2{R[6], R[7]}, R[8]}, {V2{p[0], p[1]}, p[2]}};
+}
+inline void store(const Frame& f, double* R, double* p) {
+  const V3* c[3] = {&f.c0, &f.c1, &f.c2};
+  for (int k = 0; k < 3; ++k) {
+    R[3 * k] = c[k]->x();
+    R[3 * k + 1] = c[k]->y();
+    R[3 * k + 2] = c[k]->z;
+  }
+  p[0] = f.p.x();
+  p[1] = f.p.y();
+  p[2] = f.p.z;
+}
+
+}  // namespace
+
+RobotModel::ChainStep RobotModel::makeStep(const Eigen::Isometry3d& X, const Eigen::Vector3d* axis, bool prismatic) {
+  ChainStep st;
+  for (int k = 0; k < 3; ++k) {
+    st.t[k] = X.translation()[k];
+    if (st.t[k] != 0.0) st.t_mask = static_cast<std::uint8_t>(st.t_mask | (1u << k));
+    for (int r = 0; r < 3; ++r) st.F[3 * k + r] = snapEntry(X.linear()(r, k));
+  }
+  if (axis != nullptr) st.axis = *axis;
+  st.prismatic = prismatic;
+  const auto at = [&](int r, int k) { return st.F[3 * k + r]; };
+  // Rows of the non-zero entries per column.
+  int nnz[3] = {0, 0, 0}, row[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k)
+    for (int r = 0; r < 3; ++r)
+      if (at(r, k) != 0.0) {
+        ++nnz[k];
+        row[k] = r;
+      }
+  const auto unit = [&](int k) { return nnz[k] == 1 && std::abs(at(row[k], k)) == 1.0; };
+  const bool is_perm = unit(0) && unit(1) && unit(2) && row[0] != row[1] && row[1] != row[2] && row[0] != row[2];
+  int plane_col = -1;
+  for (int k = 0; k < 3 && plane_col < 0 && !is_perm; ++k) {
+    if (!unit(k)) continue;
+    bool ok = true;
+    for (int other = 0; other < 3; ++other)
+      if (other != k && at(row[k], other) != 0.0) ok = false;
+    if (ok) plane_col = k;
+  }
+  const bool z_joint = axis != nullptr && !prismatic && *axis == Eigen::Vector3d::UnitZ();
+  if (is_perm) {
+    for (int k = 0; k < 3; ++k) {
+      st.perm[k] = static_cast<std::uint8_t>(row[k]);
+      st.sign[k] = at(row[k], k);
+    }
+    const bool identity = row[0] == 0 && row[1] == 1 && row[2] == 2 && st.sign[0] == 1.0 && st.sign[1] == 1.0 &&
+                          st.sign[2] == 1.0;
+    st.kind = z_joint ? RotKind::kPermZ : (identity && axis == nullptr ? RotKind::kIdentity : RotKind::kPerm);
+  } else if (plane_col >= 0) {
+    st.kind = RotKind::kPlane;
+    st.j0 = static_cast<std::uint8_t>(row[plane_col]);
+    st.k0 = static_cast<std::uint8_t>(plane_col);
+  } else {
+    st.kind = RotKind::kDense;
+  }
+  if (axis != nullptr && !z_joint) st.kind = RotKind::kGeneral;
+  return st;
+}
+
+// Runs joints 0..last; after joint i, visit(i, R, p) with its output frame (the joint's axis is R * axis and
+// passes through p).
+template <class Visit>
+void RobotModel::chain(const double* q, int last, double* R, double* p, Visit&& visit) const {
+  double c[kMaxDof];
+  double s[kMaxDof];
+  sinCosAll(q, last + 1, s, c);
+  Frame fr{};
+  for (int i = 0; i <= last; ++i) {
+    const ChainStep& st = steps_[static_cast<std::size_t>(i)];
+    if (i == 0) {
+      // From the identity: R t = t and R F = F exactly.
+      fr = load(st.F, st.t);
+    } else {
+      translateAny(st.t_mask, fr, st.t);
+    }
+    switch (st.kind) {
+      case RotKind::kPermZ:
+        if (i == 0) rotateZ(fr, c[i], s[i]);
+        else permZAny(st.perm, fr, st.sign, c[i], s[i]);
+        break;
+      case RotKind::kPlane:
+        if (i != 0) planeAny(st.j0, st.k0, fr, st.F);
+        rotateZ(fr, c[i], s[i]);
+        break;
+      case RotKind::kDense:
+        if (i != 0) dense(fr, st.F);
+        rotateZ(fr, c[i], s[i]);
+        break;
+      default: {  // kGeneral
+        if (i != 0) dense(fr, st.F);
+        double Ra[9], pa[3];
+        store(fr, Ra, pa);
+        Eigen::Map<Eigen::Matrix3d> Rm(Ra);
+        if (st.prismatic) {
+          const Eigen::Vector3d d = Rm * (st.axis * q[i]);
+          for (int k = 0; k < 3; ++k) pa[k] += d[k];
+        } else {
+          const Eigen::Matrix3d Rq = Rm * Eigen::AngleAxisd(q[i], st.axis).toRotationMatrix();
+          Rm = Rq;
+        }
+        fr = load(Ra, pa);
+        break;
+      }
+    }
+    visit(i, static_cast<const Frame&>(fr));
+  }
+  store(fr, R, p);
+}
+
+void RobotModel::linkPose(int link, const double* R, const double* p, Eigen::Isometry3d& X) const {
+  const ChainStep& st = link_steps_[static_cast<std::size_t>(link)];
+  Frame fr = load(R, p);
+  translateAny(st.t_mask, fr, st.t);
+  switch (st.kind) {
+    case RotKind::kIdentity: break;
+    case RotKind::kPerm: perm(fr, st.perm, st.sign); break;
+    case RotKind::kPlane: planeAny(st.j0, st.k0, fr, st.F); break;
+    default: dense(fr, st.F); break;
+  }
+  double Rl[9], pl[3];
+  store(fr, Rl, pl);
+  Eigen::Matrix4d& M = X.matrix();
+  for (int k = 0; k < 3; ++k) {
+    for (int r = 0; r < 3; ++r) M(r, k) = Rl[3 * k + r];
+    M(3, k) = 0.0;
+    M(k, 3) = pl[k];
+  }
+  M(3, 3) = 1.0;
+}
+
+namespace {
+struct NoVisit {
+  void operator()(int, const Frame&) const {}
+};
+}  // namespace
 
 Eigen::Isometry3d RobotModel::forwardKinematics(const Eigen::Ref<const VectorX>& q) const {
   return forwardKinematics(q, tip_link_);
@@ -108,13 +439,116 @@ Eigen::Isometry3d RobotModel::forwardKinematics(const Eigen::Ref<const VectorX>&
 Eigen::Isometry3d RobotModel::forwardKinematics(const Eigen::Ref<const VectorX>& q, int link) const {
   const LinkInfo& L = links_[static_cast<std::size_t>(link)];
   if (L.joint < 0) return L.X_JL;
-  Eigen::Matrix3d R[kMaxDof];
-  Eigen::Vector3d p[kMaxDof];
-  jointFrames(q, L.joint, R, p);
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = R[L.joint] * L.X_JL.linear();
-  X.translation() = p[L.joint] + R[L.joint] * L.X_JL.translation();
+  double R[9];
+  double p[3];
+  chain(q.data(), L.joint, R, p, NoVisit{});
+  Eigen::Isometry3d X;
+  linkPose(link, R, p, X);
   return X;
+}
+
+void RobotModel::forwardKinematicsAll(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d* X_BL) const {
+  double Rs[kMaxDof][9];
+  double ps[kMaxDof][3];
+  double R[9];
+  double p[3];
+  if (dof() > 0)
+    chain(q.data(), dof() - 1, R, p, [&](int i, const Frame& fr) { store(fr, Rs[i], ps[i]); });
+  for (int l = 0; l < numLinks(); ++l) {
+    const LinkInfo& L = links_[static_cast<std::size_t>(l)];
+    if (L.joint < 0) X_BL[l] = L.X_JL;
+    else linkPose(l, Rs[L.joint], ps[L.joint], X_BL[l]);
+  }
+}
+
+void RobotModel::jacobianImpl(const Eigen::Ref<const VectorX>& q, int link, Eigen::Isometry3d& X_BL, Matrix6X& J,
+                              JacobianFrame frame) const {
+  const int n = dof();
+  J.resize(6, n);
+  const LinkInfo& L = links_[static_cast<std::size_t>(link)];
+  const int last = L.joint;
+  double* Jd = J.data();
+  for (int e = 6 * (last + 1); e < 6 * n; ++e) Jd[e] = 0.0;
+  if (last < 0) {
+    X_BL = L.X_JL;
+    return;
+  }
+  // Column i from the frame of joint i: the axis w (the frame's z column for z joints) through its origin o.
+  const auto axisOf = [&](int i, const Frame& fr) -> V3 {
+    const ChainStep& st = steps_[static_cast<std::size_t>(i)];
+    if (st.kind != RotKind::kGeneral) return fr.c2;
+    const Eigen::Vector3d& a = st.axis;  // R * axis, in the order of Eigen's product
+    return a[0] * fr.c0 + a[1] * fr.c1 + a[2] * fr.c2;
+  };
+  double R[9];
+  double p[3];
+  if (frame == JacobianFrame::kSpatial) {
+    // The twist at the base origin: [o x w; w], straight from the pass.
+    chain(q.data(), last, R, p, [&](int i, const Frame& fr) {
+      double* Jc = Jd + 6 * i;
+      const V3 w = axisOf(i, fr);
+      const V3& o = fr.p;
+      if (steps_[static_cast<std::size_t>(i)].prismatic) {
+        Jc[0] = w.x();
+        Jc[1] = w.y();
+        Jc[2] = w.z;
+        Jc[3] = Jc[4] = Jc[5] = 0.0;
+      } else {
+        Jc[0] = o.y() * w.z - o.z * w.y();
+        Jc[1] = o.z * w.x() - o.x() * w.z;
+        Jc[2] = o.x() * w.y() - o.y() * w.x();
+        Jc[3] = w.x();
+        Jc[4] = w.y();
+        Jc[5] = w.z;
+      }
+    });
+    linkPose(link, R, p, X_BL);
+    return;
+  }
+  // Body / world-aligned: the velocity of the link origin, w x (p_L - o), so the pass keeps w and o.
+  double ws[kMaxDof][3];
+  double os[kMaxDof][3];
+  chain(q.data(), last, R, p, [&](int i, const Frame& fr) {
+    const V3 w = axisOf(i, fr);
+    ws[i][0] = w.x();
+    ws[i][1] = w.y();
+    ws[i][2] = w.z;
+    os[i][0] = fr.p.x();
+    os[i][1] = fr.p.y();
+    os[i][2] = fr.p.z;
+  });
+  linkPose(link, R, p, X_BL);
+  const Eigen::Vector3d p_L = X_BL.translation();
+  const Eigen::Matrix3d R_LB = X_BL.linear().transpose();
+  for (int i = 0; i <= last; ++i) {
+    const Eigen::Vector3d a(ws[i][0], ws[i][1], ws[i][2]);
+    Eigen::Vector3d v;
+    Eigen::Vector3d w;
+    if (steps_[static_cast<std::size_t>(i)].prismatic) {
+      v = a;
+      w.setZero();
+    } else {
+      w = a;
+      v = a.cross(p_L - Eigen::Vector3d(os[i][0], os[i][1], os[i][2]));
+    }
+    if (frame == JacobianFrame::kBody) {
+      J.block<3, 1>(0, i) = R_LB * v;
+      J.block<3, 1>(3, i) = R_LB * w;
+    } else {
+      J.block<3, 1>(0, i) = v;
+      J.block<3, 1>(3, i) = w;
+    }
+  }
+}
+
+void RobotModel::jacobian(const Eigen::Ref<const VectorX>& q, Matrix6X& J, JacobianFrame frame, int link) const {
+  Eigen::Isometry3d X;
+  jacobianImpl(q, link < 0 ? tip_link_ : link, X, J, frame);
+}
+
+void RobotModel::forwardKinematicsAndJacobian(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d& X_BT, Matrix6X& J,
+                                              JacobianFrame frame) const {
+  jacobianImpl(q, tip_link_, X_BT, J, frame);
 }
 
 Eigen::Quaterniond RobotModel::rotationLift(const Eigen::Ref<const VectorX>& q, int link) const {
@@ -131,80 +565,6 @@ Eigen::Quaterniond RobotModel::rotationLift(const Eigen::Ref<const VectorX>& q, 
     Q = Q * Eigen::Quaterniond(std::cos(h), v.x(), v.y(), v.z());
   }
   return Q * Eigen::Quaterniond(L.X_JL.linear());
-}
-
-void RobotModel::forwardKinematicsAll(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d* X_BL) const {
-  Eigen::Matrix3d R[kMaxDof];
-  Eigen::Vector3d p[kMaxDof];
-  if (dof() > 0) jointFrames(q, dof() - 1, R, p);
-  for (int i = 0; i < numLinks(); ++i) {
-    const LinkInfo& L = links_[static_cast<std::size_t>(i)];
-    if (L.joint < 0) {
-      X_BL[i] = L.X_JL;
-      continue;
-    }
-    X_BL[i].linear() = R[L.joint] * L.X_JL.linear();
-    X_BL[i].translation() = p[L.joint] + R[L.joint] * L.X_JL.translation();
-    X_BL[i].makeAffine();
-  }
-}
-
-void RobotModel::jacobianFromFrames(const Eigen::Matrix3d* R, const Eigen::Vector3d* p, int link,
-                                    const Eigen::Isometry3d& X_BL, Matrix6X& J, JacobianFrame frame) const {
-  const int n = dof();
-  J.setZero(6, n);
-  const int last = links_[static_cast<std::size_t>(link)].joint;
-  const Eigen::Vector3d& p_L = X_BL.translation();
-  const Eigen::Matrix3d R_LB = X_BL.linear().transpose();
-  for (int i = 0; i <= last; ++i) {
-    const FastJoint& f = fast_[static_cast<std::size_t>(i)];
-    const Eigen::Vector3d a = f.axis_z ? Eigen::Vector3d(R[i].col(2)) : Eigen::Vector3d(R[i] * f.axis);
-    Eigen::Vector3d v;
-    Eigen::Vector3d w;
-    if (f.prismatic) {
-      v = a;
-      w.setZero();
-    } else {
-      w = a;
-      // kSpatial: velocity of the point at the base origin; others: of the link origin.
-      v = frame == JacobianFrame::kSpatial ? Eigen::Vector3d(p[i].cross(a)) : Eigen::Vector3d(a.cross(p_L - p[i]));
-    }
-    if (frame == JacobianFrame::kBody) {
-      J.block<3, 1>(0, i) = R_LB * v;
-      J.block<3, 1>(3, i) = R_LB * w;
-    } else {
-      J.block<3, 1>(0, i) = v;
-      J.block<3, 1>(3, i) = w;
-    }
-  }
-}
-
-void RobotModel::jacobian(const Eigen::Ref<const VectorX>& q, Matrix6X& J, JacobianFrame frame, int link) const {
-  if (link < 0) link = tip_link_;
-  const LinkInfo& L = links_[static_cast<std::size_t>(link)];
-  Eigen::Matrix3d R[kMaxDof];
-  Eigen::Vector3d p[kMaxDof];
-  Eigen::Isometry3d X = L.X_JL;
-  if (L.joint >= 0) {
-    jointFrames(q, L.joint, R, p);
-    X.linear() = R[L.joint] * L.X_JL.linear();
-    X.translation() = p[L.joint] + R[L.joint] * L.X_JL.translation();
-  }
-  jacobianFromFrames(R, p, link, X, J, frame);
-}
-
-void RobotModel::forwardKinematicsAndJacobian(const Eigen::Ref<const VectorX>& q, Eigen::Isometry3d& X_BT, Matrix6X& J,
-                                              JacobianFrame frame) const {
-  const LinkInfo& L = links_[static_cast<std::size_t>(tip_link_)];
-  Eigen::Matrix3d R[kMaxDof];
-  Eigen::Vector3d p[kMaxDof];
-  X_BT = L.X_JL;
-  if (L.joint >= 0) {
-    jointFrames(q, L.joint, R, p);
-    X_BT.linear() = R[L.joint] * L.X_JL.linear();
-    X_BT.translation() = p[L.joint] + R[L.joint] * L.X_JL.translation();
-  }
-  jacobianFromFrames(R, p, tip_link_, X_BT, J, frame);
 }
 
 }  // namespace duet

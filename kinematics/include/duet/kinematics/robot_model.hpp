@@ -2,6 +2,7 @@
 /// A serial-chain robot model (one arm) loaded from URDF: the chain from a base link to a tip link with fixed
 /// joints folded, forward kinematics of any link and Jacobians. Immutable after loading; every const method
 /// is thread-safe and allocation-free.
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -106,10 +107,40 @@ class RobotModel {
  private:
   RobotModel() = default;
   void finalize();
-  // Joint output frames and world axes for joints 0..last (inclusive), from one pass.
-  void jointFrames(const Eigen::Ref<const VectorX>& q, int last, Eigen::Matrix3d* R, Eigen::Vector3d* p) const;
-  void jacobianFromFrames(const Eigen::Matrix3d* R, const Eigen::Vector3d* p, int link, const Eigen::Isometry3d& X_BL,
-                          Matrix6X& J, JacobianFrame frame) const;
+
+  // The hot-path form of the chain, built by finalize() (docs/robots.md, "Forward kinematics and Jacobian").
+  // Each moving joint is one step on the running frame (R, p): p += R t, then R = R F R_axis(q). The fixed
+  // rotation F is stored by its structure, with entries within kSnap of 0 or +-1 taken as exact: a signed
+  // permutation fused with the joint's z rotation (no multiplication for F), a rotation in one coordinate
+  // plane (a unit column and a 2x2 block), or dense; joints about other axes and prismatic joints take the
+  // general path. The translation keeps only its non-zero components.
+  enum class RotKind : std::uint8_t {
+    kIdentity,  // F = I (links only; joints use kPermZ with the identity permutation)
+    kPerm,      // F a signed permutation (links)
+    kPermZ,     // F a signed permutation, axis +z: one fused 2-column update
+    kPlane,     // F a rotation in one coordinate plane (unit column k0 = +-e_j0), then the z update if a joint
+    kDense,     // F dense, then the z update if a joint
+    kGeneral,   // F dense, then the joint motion about / along any axis (prismatic too)
+  };
+  struct ChainStep {
+    double t[3] = {0, 0, 0};  // translation, in the running frame
+    std::uint8_t t_mask = 0;  // bit k: t[k] != 0
+    RotKind kind = RotKind::kIdentity;
+    std::uint8_t j0 = 0, k0 = 0;  // kPlane: F.col(k0) = F(j0, k0) e_j0
+    std::uint8_t perm[3] = {0, 1, 2};  // kPerm / kPermZ: F.col(k) = sign[k] e_perm[k]
+    double sign[3] = {1, 1, 1};
+    double F[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};  // column-major, snapped
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+    bool prismatic = false;
+  };
+  static ChainStep makeStep(const Eigen::Isometry3d& X, const Eigen::Vector3d* axis, bool prismatic);
+  // Runs the chain to joint `last` (inclusive); after joint i, visit(i, R, p) sees its output frame.
+  template <class Visit>
+  void chain(const double* q, int last, double* R, double* p, Visit&& visit) const;
+  // X = (R, p) * (the link's fixed transform).
+  void linkPose(int link, const double* R, const double* p, Eigen::Isometry3d& X) const;
+  void jacobianImpl(const Eigen::Ref<const VectorX>& q, int link, Eigen::Isometry3d& X_BL, Matrix6X& J,
+                    JacobianFrame frame) const;
 
   std::string name_;
   std::vector<JointInfo> joints_;
@@ -117,16 +148,9 @@ class RobotModel {
   int tip_link_ = 0;
   VectorX lower_, upper_, velocity_, acceleration_, sampling_lower_, sampling_upper_;
   Eigen::Matrix<bool, Eigen::Dynamic, 1, 0, kMaxDof, 1> continuous_;
-  // Hot-path copies of the joint data (contiguous, no strings).
-  struct FastJoint {
-    Eigen::Matrix3d R_PJ;
-    Eigen::Vector3d p_PJ;
-    Eigen::Vector3d axis;
-    bool identity_rotation;
-    bool axis_z;  // axis == +z: the rotation is a 2-column update
-    bool prismatic;
-  };
-  std::vector<FastJoint> fast_;
+  // Hot-path copies of the joint and link data (contiguous, no strings).
+  std::vector<ChainStep> steps_;       // one per moving joint
+  std::vector<ChainStep> link_steps_;  // one per link
 };
 
 }  // namespace duet
