@@ -1,8 +1,8 @@
 // BM_Fk/<robot>, BM_Jacobian/<robot>: tip-link forward kinematics and the spatial Jacobian, over a
 // pre-generated buffer of random configurations within limits. BM_FkLegacy/<robot>, BM_JacobianLegacy/<robot>:
 // the same on the routine the model used before its chain was specialised (tests/support/fk_reference.hpp),
-// for a ratio measured in one run. BM_SinCos/<robot>: the sine and cosine of every joint alone (the part of
-// FK no chain arrangement removes).
+// for a ratio measured in one run. BM_SinCos/<robot>: the sine and cosine of every joint alone by std::sin and
+// std::cos (what the previous routine paid); BM_SinCosAll/<robot>: the same by the chain's own sinCosAll.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -12,6 +12,7 @@
 
 #include "duet/kinematics/robot_model.hpp"
 #include "duet/kinematics/sampling.hpp"
+#include "duet/kinematics/sincos.hpp"
 #include "fk_reference.hpp"
 
 namespace {
@@ -101,6 +102,20 @@ void bmSinCos(benchmark::State& state, const Robot* r) {
   }
 }
 
+void bmSinCosAll(benchmark::State& state, const Robot* r) {
+  const duet::RobotModel m = loadRobot(*r);
+  const auto qs = configs(m, 1024);
+  const int n = m.dof();
+  double s[duet::kMaxDof];
+  double c[duet::kMaxDof];
+  std::size_t i = 0;
+  for (auto _ : state) {
+    duet::sinCosAll(qs[i++ & 1023].data(), n, s, c);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(c);
+  }
+}
+
 int registerAll() {
   for (const Robot& r : kRobots) {
     benchmark::RegisterBenchmark((std::string("BM_Fk/") + r.name).c_str(), bmFk, &r);
@@ -108,6 +123,7 @@ int registerAll() {
     benchmark::RegisterBenchmark((std::string("BM_FkLegacy/") + r.name).c_str(), bmFkLegacy, &r);
     benchmark::RegisterBenchmark((std::string("BM_JacobianLegacy/") + r.name).c_str(), bmJacobianLegacy, &r);
     benchmark::RegisterBenchmark((std::string("BM_SinCos/") + r.name).c_str(), bmSinCos, &r);
+    benchmark::RegisterBenchmark((std::string("BM_SinCosAll/") + r.name).c_str(), bmSinCosAll, &r);
   }
   return 0;
 }

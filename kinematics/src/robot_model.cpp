@@ -1,6 +1,7 @@
 #include "duet/kinematics/robot_model.hpp"
 
-#include <bit>
+#include "duet/kinematics/sincos.hpp"
+
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -91,77 +92,9 @@ double snapEntry(double x) {
   return x;
 }
 
-// GCC / Clang vector extension: two doubles in one SSE2 register, element-wise IEEE arithmetic (the same bits
-// as scalar code).
-typedef double V2 __attribute__((vector_size(16)));
-typedef std::uint64_t U2 __attribute__((vector_size(16)));
-
-// sin and cos of two arguments at once, for |x| <= kSinCosMax. Reduction x = k pi/2 + r with pi/2 in three parts
-// (hi and mid carry 33 significant bits, so k hi and k mid are exact for |k| < 2^20 and x - k hi is exact), then
-// the Taylor series of sin to r^17 and of cos to r^16 on |r| <= pi/4 (the first omitted terms are below
-// 3e-18 of the result). k comes from the low bits of x 2/pi + 1.5 2^52 (round to nearest); its last two bits
-// pick the quadrant by swapping the two series and flipping sign bits. Within 2 ulp of the C library's sin and
-// cos (2e-16 absolute); deterministic (no library call, no FMA contraction in ISO C++ mode).
-constexpr double kSinCosMax = 1e5;
-constexpr double kTwoOverPi = 0x1.45f306dc9c883p-1;
-constexpr double kPio2Hi = 0x1.921fb544p+0;
-constexpr double kPio2Mid = 0x1.0b4611a6p-34;
-constexpr double kPio2Lo = 0x1.3198a2e037073p-69;
-constexpr double kRound = 0x1.8p52;
-constexpr double kS3 = -1.0 / 6.0, kS5 = 1.0 / 120.0, kS7 = -1.0 / 5040.0, kS9 = 1.0 / 362880.0,
-                 kS11 = -1.0 / 39916800.0, kS13 = 1.0 / 6227020800.0, kS15 = -1.0 / 1307674368000.0,
-                 kS17 = 1.0 / 355687428096000.0;
-constexpr double kC2 = -1.0 / 2.0, kC4 = 1.0 / 24.0, kC6 = -1.0 / 720.0, kC8 = 1.0 / 40320.0,
-                 kC10 = -1.0 / 3628800.0, kC12 = 1.0 / 479001600.0, kC14 = -1.0 / 87178291200.0,
-                 kC16 = 1.0 / 20922789888000.0;
-
-[[gnu::always_inline]] inline void sinCos2(V2 x, V2& s, V2& c) {
-  const V2 y = x * kTwoOverPi + kRound;
-  const V2 k = y - kRound;
-  const U2 kbits = std::bit_cast<U2>(y);
-  const V2 r = ((x - k * kPio2Hi) - k * kPio2Mid) - k * kPio2Lo;
-  const V2 r2 = r * r;
-  const V2 ps =
-      r + r * r2 * (kS3 + r2 * (kS5 + r2 * (kS7 + r2 * (kS9 + r2 * (kS11 + r2 * (kS13 + r2 * (kS15 + r2 * kS17)))))));
-  const V2 pc =
-      1.0 + r2 * (kC2 + r2 * (kC4 + r2 * (kC6 + r2 * (kC8 + r2 * (kC10 + r2 * (kC12 + r2 * (kC14 + r2 * kC16)))))));
-  const U2 swap = -(kbits & 1u);  // odd quadrant: sin x = +-cos r, cos x = -+sin r
-  const U2 psu = std::bit_cast<U2>(ps);
-  const U2 pcu = std::bit_cast<U2>(pc);
-  const U2 su = ((pcu & swap) | (psu & ~swap)) ^ ((kbits & 2u) << 62);
-  const U2 cu = ((psu & swap) | (pcu & ~swap)) ^ (((kbits + 1u) & 2u) << 62);
-  s = std::bit_cast<V2>(su);
-  c = std::bit_cast<V2>(cu);
-}
-
-// s[i], c[i] = sin q[i], cos q[i] for i < n; s and c hold n rounded up to even. Arguments beyond kSinCosMax (and
-// non-finite ones) go to the C library.
-inline void sinCosAll(const double* q, int n, double* s, double* c) {
-  bool wide = false;
-  for (int i = 0; i < n; i += 2) {
-    const double a = q[i];
-    const double b = i + 1 < n ? q[i + 1] : 0.0;
-    const bool wa = !(std::abs(a) <= kSinCosMax);
-    const bool wb = !(std::abs(b) <= kSinCosMax);
-    wide = wide || wa || wb;
-    V2 sv, cv;
-    sinCos2(V2{wa ? 0.0 : a, wb ? 0.0 : b}, sv, cv);
-    s[i] = sv[0];
-    c[i] = cv[0];
-    s[i + 1] = sv[1];
-    c[i + 1] = cv[1];
-  }
-  if (wide)
-    for (int i = 0; i < n; ++i)
-      if (!(std::abs(q[i]) <= kSinCosMax)) {
-        s[i] = std::sin(q[i]);
-        c[i] = std::cos(q[i]);
-      }
-}
-
 // The running frame as named scalars (no arrays), so that the compiler keeps it in registers through the
-// chain: columns c[0..2] of R and the origin p.
-// x and y share one SSE2 register.
+// chain: columns c0..c2 of R and the origin p; x and y share one SSE2 register (detail::V2).
+using detail::V2;
 struct V3 {
   V2 xy;
   double z;
@@ -305,6 +238,22 @@ inline void store(const Frame& f, double* R, double* p) {
   p[2] = f.p.z;
 }
 
+// The motion of a joint about (or along) any axis: R = R Rot(axis, q), or p += R axis q (prismatic). No shipped
+// robot takes this path; it keeps Eigen's products of the previous routine.
+[[gnu::noinline]] Frame generalMotion(const Frame f, const Eigen::Vector3d& axis, bool prismatic, double q) {
+  double Ra[9], pa[3];
+  store(f, Ra, pa);
+  Eigen::Map<Eigen::Matrix3d> Rm(Ra);
+  if (prismatic) {
+    const Eigen::Vector3d d = Rm * (axis * q);
+    for (int k = 0; k < 3; ++k) pa[k] += d[k];
+  } else {
+    const Eigen::Matrix3d Rq = Rm * Eigen::AngleAxisd(q, axis).toRotationMatrix();
+    Rm = Rq;
+  }
+  return load(Ra, pa);
+}
+
 }  // namespace
 
 RobotModel::ChainStep RobotModel::makeStep(const Eigen::Isometry3d& X, const Eigen::Vector3d* axis, bool prismatic) {
@@ -362,43 +311,31 @@ void RobotModel::chain(const double* q, int last, double* R, double* p, Visit&& 
   double c[kMaxDof];
   double s[kMaxDof];
   sinCosAll(q, last + 1, s, c);
-  Frame fr{};
-  for (int i = 0; i <= last; ++i) {
+  // Joint 0 from the identity: R t = t and R F = F exactly, so its step is only the joint motion.
+  const ChainStep& st0 = steps_.front();
+  Frame fr = load(st0.F, st0.t);
+  if (st0.kind == RotKind::kGeneral) fr = generalMotion(fr, st0.axis, st0.prismatic, q[0]);
+  else rotateZ(fr, c[0], s[0]);
+  visit(0, static_cast<const Frame&>(fr));
+  for (int i = 1; i <= last; ++i) {
     const ChainStep& st = steps_[static_cast<std::size_t>(i)];
-    if (i == 0) {
-      // From the identity: R t = t and R F = F exactly.
-      fr = load(st.F, st.t);
-    } else {
-      translateAny(st.t_mask, fr, st.t);
-    }
+    translateAny(st.t_mask, fr, st.t);
     switch (st.kind) {
       case RotKind::kPermZ:
-        if (i == 0) rotateZ(fr, c[i], s[i]);
-        else permZAny(st.perm, fr, st.sign, c[i], s[i]);
+        permZAny(st.perm, fr, st.sign, c[i], s[i]);
         break;
       case RotKind::kPlane:
-        if (i != 0) planeAny(st.j0, st.k0, fr, st.F);
+        planeAny(st.j0, st.k0, fr, st.F);
         rotateZ(fr, c[i], s[i]);
         break;
       case RotKind::kDense:
-        if (i != 0) dense(fr, st.F);
+        dense(fr, st.F);
         rotateZ(fr, c[i], s[i]);
         break;
-      default: {  // kGeneral
-        if (i != 0) dense(fr, st.F);
-        double Ra[9], pa[3];
-        store(fr, Ra, pa);
-        Eigen::Map<Eigen::Matrix3d> Rm(Ra);
-        if (st.prismatic) {
-          const Eigen::Vector3d d = Rm * (st.axis * q[i]);
-          for (int k = 0; k < 3; ++k) pa[k] += d[k];
-        } else {
-          const Eigen::Matrix3d Rq = Rm * Eigen::AngleAxisd(q[i], st.axis).toRotationMatrix();
-          Rm = Rq;
-        }
-        fr = load(Ra, pa);
+      default:  // kGeneral
+        dense(fr, st.F);
+        fr = generalMotion(fr, st.axis, st.prismatic, q[i]);
         break;
-      }
     }
     visit(i, static_cast<const Frame&>(fr));
   }

@@ -24,25 +24,52 @@ const RobotCase kRobots[] = {
     {"ur5", "urdf/ur5.urdf", "base_link", "tool0"},
     {"iiwa14", "urdf/iiwa14_convex.urdf", "base", "iiwa_link_7"},
     {"gen3", "urdf/kinova_gen3.urdf", "base_link", "end_effector_link"},
+    {"odd", nullptr, "b", "tip"},
 };
+
+// A made-up chain for the paths no shipped robot takes: axes other than +z (x, -z, a skew axis), a prismatic
+// joint, a dense origin rotation, a one-plane rotation about y, and a fixed tip whose rotation is a signed
+// permutation.
+const char* const kOddUrdf = R"(<robot name="odd">
+  <link name="b"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="l4"/><link name="l5"/>
+  <link name="l6"/><link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="b"/><child link="l1"/>
+    <origin xyz="0.1 -0.2 0.3" rpy="0.3 -0.2 0.1"/><axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0.25 0" rpy="1.5707963267948966 0 0"/><axis xyz="0 1 0"/><limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.05 0 0.2" rpy="0 0 1.5707963267948966"/><axis xyz="0 0 -1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j4" type="continuous"><parent link="l3"/><child link="l4"/>
+    <origin xyz="0 0 0.15" rpy="0 0.4 0"/><axis xyz="0.6 0.8 0"/><limit effort="1" velocity="1"/></joint>
+  <joint name="j5" type="revolute"><parent link="l4"/><child link="l5"/>
+    <origin xyz="0.1 0.02 0.1" rpy="0 0.7 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j6" type="revolute"><parent link="l5"/><child link="l6"/>
+    <origin xyz="0 0 0.1" rpy="0.2 0.3 -0.4"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="tipj" type="fixed"><parent link="l6"/><child link="tip"/>
+    <origin xyz="0.01 0.02 0.03" rpy="3.141592653589793 0 1.5707963267948966"/></joint>
+</robot>)";
 
 constexpr int kSamples = 10000;
 constexpr double kTol = 1e-14;
 
 RobotModel load(const RobotCase& rc) {
-  auto m = RobotModel::fromUrdfFile(test::robotsPath(rc.urdf), rc.base, rc.tip);
+  auto m = rc.urdf == nullptr ? RobotModel::fromUrdfString(kOddUrdf, rc.base, rc.tip, "odd.urdf", ".")
+                              : RobotModel::fromUrdfFile(test::robotsPath(rc.urdf), rc.base, rc.tip);
   if (!m.ok()) FAIL(m.error().describe());
   return std::move(m).value();
 }
 
-// Within the sampling bounds; every fourth sample draws every joint from [-40, 40] rad instead (FK is defined
-// beyond the limits, and continuous joints have none), and every sixteenth from [-2e5, 2e5], so the sines and
-// cosines are checked beyond one turn and on both sides of the fast path's argument bound (1e5).
+// Within the sampling bounds; every fourth sample draws every revolute joint from [-40, 40] rad instead (FK is
+// defined beyond the limits, and continuous joints have none), and every sixteenth from [-2e5, 2e5], so the
+// sines and cosines are checked beyond one turn and on both sides of the fast path's argument bound (1e5).
+// Prismatic joints stay within their limits (a 1e5 m slide would turn the absolute tolerance into a relative one).
 VectorX sample(const RobotModel& m, std::mt19937_64& rng, int n) {
   VectorX q = randomConfiguration(m, rng);
   const double wide = n % 16 == 15 ? 2e5 : n % 4 == 3 ? 40.0 : 0.0;
   if (wide > 0.0)
-    for (int i = 0; i < m.dof(); ++i) q[i] = std::uniform_real_distribution<double>(-wide, wide)(rng);
+    for (int i = 0; i < m.dof(); ++i)
+      if (m.joints()[static_cast<std::size_t>(i)].type != JointType::kPrismatic)
+        q[i] = std::uniform_real_distribution<double>(-wide, wide)(rng);
   return q;
 }
 
