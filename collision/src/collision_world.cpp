@@ -50,6 +50,31 @@ int classRank(PairClass c) {
   return 4;
 }
 
+// Counting policies of the isValid traversal: NoCount compiles to nothing (the hot path), Counting fills a
+// CheckCounts (isValidCounted). Both run the same code, so the counted run does what isValid does.
+struct NoCount {
+  void bodyPretest() {}
+  void bodyPassed() {}
+  void shapePretest() {}
+  void narrow(bool /*gjk*/) {}
+  void bvhNode() {}
+};
+struct Counting {
+  CheckCounts& c;
+  void bodyPretest() { ++c.body_pretests; }
+  void bodyPassed() { ++c.body_passed; }
+  void shapePretest() { ++c.shape_pretests; }
+  void narrow(bool gjk) {
+    ++c.narrow_tests;
+    c.gjk_tests += gjk ? 1 : 0;
+  }
+  void bvhNode() { ++c.bvh_nodes; }
+};
+
+// Slack of the broad phase's boxes (m, plus this much per m of coordinate): far above the rounding of the
+// exact pre-tests (~1e-16 relative), so a pair the hierarchy drops is one whose exact pre-test fails too.
+constexpr double kBroadSlack = 1e-9;
+
 }  // namespace
 
 CollisionContext::CollisionContext(const CollisionWorld& world) : world_(&world) {
@@ -65,6 +90,7 @@ CollisionContext::CollisionContext(const CollisionWorld& world) : world_(&world)
   }
   body_c_.resize(world.bodies_.size());
   for (std::size_t i = 0; i < world.bodies_.size(); ++i) body_c_[i] = world.bodies_[i].bound_center;
+  posed_.assign(world.bodies_.size(), 0);
 }
 
 int CollisionWorld::bodyIndex(const std::string& name) const {
@@ -366,7 +392,9 @@ Expected<CollisionWorld> CollisionWorld::create(const BimanualSetup& setup, cons
   for (std::size_t k = 0; k < w.body_pairs_.size(); ++k)
     for (std::uint32_t i = w.body_pairs_[k].begin; i < w.body_pairs_[k].end; ++i) shape_order[k].push_back(i);
   w.rebuildPairs(shape_order);
+  w.layoutBodies();
   if (options.ordering_samples > 0) w.orderPairs(options);
+  w.buildBroadPhase(options.ordering_samples);
   return w;
 }
 
@@ -419,6 +447,7 @@ void CollisionWorld::orderPairs(const CollisionWorldOptions& options) {
   std::vector<std::uint64_t> covered(words, 0);
   std::vector<bool> taken(nbp, false);
   std::vector<std::size_t> order;
+  std::vector<int> gains;
   order.reserve(nbp);
   for (;;) {
     std::size_t best = nbp;
@@ -435,6 +464,7 @@ void CollisionWorld::orderPairs(const CollisionWorldOptions& options) {
     if (best == nbp) break;
     taken[best] = true;
     order.push_back(best);
+    gains.push_back(best_gain);
     for (std::size_t wd = 0; wd < words; ++wd) covered[wd] |= hits[best * words + wd];
   }
   for (std::size_t k = 0; k < nbp; ++k)
@@ -450,43 +480,211 @@ void CollisionWorld::orderPairs(const CollisionWorldOptions& options) {
   }
   body_pairs_ = std::move(body_pairs);
   rebuildPairs(shape_order);
+  gains.resize(nbp, 0);
+  greedy_gain_ = std::move(gains);
 }
 
-void CollisionWorld::updatePoses(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
-                                 CollisionContext& ctx) const {
+void CollisionWorld::linkPoses(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                               CollisionContext& ctx) const {
   assert(ctx.world_ == this && "CollisionContext made from another world");
   for (int a = 0; a < 2; ++a) {
     const ArmSetup& arm = setup_->arms[a];
     const auto& q = a == 0 ? q_left : q_right;
     assert(q.size() == arm.model->dof());
-    Eigen::Isometry3d* X_BL = ctx.X_BL_[a].data();
-    arm.model->forwardKinematicsAll(q, X_BL);
-    int current = -1;
-    Eigen::Matrix3d R_WL = Eigen::Matrix3d::Identity();
-    Eigen::Vector3d p_WL = Eigen::Vector3d::Zero();
-    for (const auto& [si, link] : moving_[a]) {
-      if (link != current) {
-        current = link;
-        R_WL.noalias() = arm.X_WB.linear() * X_BL[link].linear();
-        p_WL.noalias() = arm.X_WB.linear() * X_BL[link].translation();
-        p_WL += arm.X_WB.translation();
-      }
-      const CollisionShape& s = shapes_[static_cast<std::size_t>(si)];
-      CollisionContext::ShapePose& P = ctx.poses_[static_cast<std::size_t>(si)];
-      P.R.noalias() = R_WL * s.X_PS.linear();
-      P.p.noalias() = R_WL * s.X_PS.translation();
-      P.p += p_WL;
-      P.c.noalias() = P.R * s.bound_center;
-      P.c += P.p;
-    }
+    arm.model->forwardKinematicsAll(q, ctx.X_BL_[a].data());
   }
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+  for (std::size_t bi = 0; bi < first_obstacle_body_; ++bi) {
     const CollisionBody& B = bodies_[bi];
-    if (B.arm < 0) continue;
     const ArmSetup& arm = setup_->arms[B.arm];
     const Eigen::Isometry3d& X_BL = ctx.X_BL_[B.arm][static_cast<std::size_t>(B.link)];
     ctx.body_c_[bi] = arm.X_WB * (X_BL * B.bound_center);
   }
+}
+
+void CollisionWorld::poseBody(std::size_t body, CollisionContext& ctx) const {
+  // The world pose of each shape of a moving body: X_WS = X_WB * X_BL * X_LS (the same expressions for every
+  // caller, so lazy and eager poses are the same bits).
+  const CollisionBody& B = bodies_[body];
+  const ArmSetup& arm = setup_->arms[B.arm];
+  const Eigen::Isometry3d& X_BL = ctx.X_BL_[B.arm][static_cast<std::size_t>(B.link)];
+  Eigen::Matrix3d R_WL;
+  Eigen::Vector3d p_WL;
+  R_WL.noalias() = arm.X_WB.linear() * X_BL.linear();
+  p_WL.noalias() = arm.X_WB.linear() * X_BL.translation();
+  p_WL += arm.X_WB.translation();
+  for (std::uint32_t si = body_shapes_[body]; si < body_shapes_[body + 1]; ++si) {
+    const CollisionShape& s = shapes_[si];
+    CollisionContext::ShapePose& P = ctx.poses_[si];
+    P.R.noalias() = R_WL * s.X_PS.linear();
+    P.p.noalias() = R_WL * s.X_PS.translation();
+    P.p += p_WL;
+    P.c.noalias() = P.R * s.bound_center;
+    P.c += P.p;
+  }
+}
+
+void CollisionWorld::layoutBodies() {
+  const std::size_t nb = bodies_.size();
+  first_obstacle_body_ = static_cast<std::uint32_t>(nb);
+  for (std::size_t i = 0; i < nb; ++i)
+    if (bodies_[i].kind == BodyKind::kObstacle) {
+      first_obstacle_body_ = static_cast<std::uint32_t>(i);
+      break;
+    }
+  num_obstacles_ = static_cast<std::uint32_t>(nb) - first_obstacle_body_;
+  body_shapes_.assign(nb + 1, 0);
+  std::uint32_t si = 0;
+  for (std::size_t b = 0; b < nb; ++b) {
+    const bool moving = b < first_obstacle_body_;
+    if (moving != (bodies_[b].arm >= 0)) throw std::logic_error("CollisionWorld: moving bodies must precede obstacles");
+    body_shapes_[b] = si;
+    while (si < shapes_.size() && shapes_[si].body == static_cast<int>(b)) ++si;
+  }
+  body_shapes_[nb] = si;
+  if (si != shapes_.size()) throw std::logic_error("CollisionWorld: shapes must be stored body by body");
+  double scale = 1.0;
+  for (int a = 0; a < 2; ++a) scale = std::max(scale, setup_->arms[a].X_WB.translation().cwiseAbs().maxCoeff() + 1.0);
+  for (std::size_t b = first_obstacle_body_; b < nb; ++b)
+    scale = std::max(scale, bodies_[b].bound_center.cwiseAbs().maxCoeff() + bodies_[b].bound_radius);
+  slack_ = kBroadSlack * (1.0 + scale);
+}
+
+void CollisionWorld::buildBroadPhase(int ordering_samples) {
+  // The prefix: the leading pairs of the greedy cover that each catch at least kPrefixShare of the samples.
+  constexpr double kPrefixShare = 0.005;
+  constexpr std::uint32_t kMaxPrefix = 48;
+  const int min_gain = std::max(1, static_cast<int>(std::ceil(kPrefixShare * std::max(ordering_samples, 0))));
+  prefix_ = 0;
+  while (prefix_ < greedy_gain_.size() && prefix_ < kMaxPrefix && greedy_gain_[prefix_] >= min_gain) ++prefix_;
+
+  struct Item {
+    Eigen::Vector3d lo, hi;
+    std::int32_t slot;
+  };
+  std::vector<Item> items;
+  for (std::uint32_t j = 0; j < num_obstacles_; ++j) {
+    const std::size_t b = first_obstacle_body_ + j;
+    const CollisionShape& s = shapes_[body_shapes_[b]];
+    Item it;
+    it.slot = static_cast<std::int32_t>(j);
+    if (s.kind == CollisionShape::Kind::kSphere) {  // sphere vs sphere pre-test: the obstacle body's sphere
+      it.lo = bodies_[b].bound_center - Eigen::Vector3d::Constant(bodies_[b].bound_radius);
+      it.hi = bodies_[b].bound_center + Eigen::Vector3d::Constant(bodies_[b].bound_radius);
+    } else {  // sphere vs the obstacle's box
+      const Eigen::Vector3d c = s.X_PS.linear() * s.box_center + s.X_PS.translation();
+      const Eigen::Vector3d h = s.X_PS.linear().cwiseAbs() * s.box_half;
+      it.lo = c - h;
+      it.hi = c + h;
+    }
+    items.push_back(it);
+  }
+  const double slack = slack_;
+  for (Item& it : items) {
+    it.lo.array() -= slack;
+    it.hi.array() += slack;
+  }
+
+  // Top-down build, surface-area heuristic on the boxes' centres; median splits below depth 32 keep the
+  // traversal stack (64) sufficient.
+  bvh_.clear();
+  auto area = [](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    const Eigen::Vector3d e = (hi - lo).cwiseMax(0.0);
+    return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+  };
+  auto build = [&](auto&& self, std::size_t begin, std::size_t end, int depth) -> std::int32_t {
+    const std::int32_t index = static_cast<std::int32_t>(bvh_.size());
+    bvh_.push_back(BvhNode{});
+    Eigen::Vector3d lo = items[begin].lo, hi = items[begin].hi;
+    for (std::size_t i = begin + 1; i < end; ++i) {
+      lo = lo.cwiseMin(items[i].lo);
+      hi = hi.cwiseMax(items[i].hi);
+    }
+    for (int d = 0; d < 3; ++d) {
+      bvh_[static_cast<std::size_t>(index)].lo[d] = lo[d];
+      bvh_[static_cast<std::size_t>(index)].hi[d] = hi[d];
+    }
+    if (end - begin == 1) {
+      bvh_[static_cast<std::size_t>(index)].left = -1 - items[begin].slot;
+      bvh_[static_cast<std::size_t>(index)].right = -1;
+      return index;
+    }
+    const std::size_t n = end - begin;
+    auto centre = [](const Item& it, int d) { return it.lo[d] + it.hi[d]; };
+    int best_axis = 0;
+    std::size_t best_split = begin + n / 2;
+    if (depth < 32) {
+      double best_cost = std::numeric_limits<double>::infinity();
+      std::vector<double> left_area(n);
+      for (int d = 0; d < 3; ++d) {
+        std::stable_sort(items.begin() + static_cast<std::ptrdiff_t>(begin), items.begin() + static_cast<std::ptrdiff_t>(end),
+                         [&](const Item& x, const Item& y) { return centre(x, d) < centre(y, d); });
+        Eigen::Vector3d l = items[begin].lo, h = items[begin].hi;
+        for (std::size_t i = 1; i < n; ++i) {
+          left_area[i] = area(l, h) * static_cast<double>(i);  // boxes [begin, begin + i)
+          l = l.cwiseMin(items[begin + i].lo);
+          h = h.cwiseMax(items[begin + i].hi);
+        }
+        l = items[end - 1].lo;
+        h = items[end - 1].hi;
+        for (std::size_t i = n - 1; i >= 1; --i) {  // right part [begin + i, end)
+          const double cost = left_area[i] + area(l, h) * static_cast<double>(n - i);
+          if (cost < best_cost) {
+            best_cost = cost;
+            best_axis = d;
+            best_split = begin + i;
+          }
+          l = l.cwiseMin(items[begin + i - 1].lo);
+          h = h.cwiseMax(items[begin + i - 1].hi);
+        }
+      }
+    } else {
+      const Eigen::Vector3d e = hi - lo;
+      e.maxCoeff(&best_axis);
+    }
+    std::stable_sort(items.begin() + static_cast<std::ptrdiff_t>(begin), items.begin() + static_cast<std::ptrdiff_t>(end),
+                     [&](const Item& x, const Item& y) { return centre(x, best_axis) < centre(y, best_axis); });
+    const std::int32_t l = self(self, begin, best_split, depth + 1);
+    const std::int32_t r = self(self, best_split, end, depth + 1);
+    bvh_[static_cast<std::size_t>(index)].left = l;
+    bvh_[static_cast<std::size_t>(index)].right = r;
+    return index;
+  };
+  if (!items.empty()) build(build, 0, items.size(), 0);
+
+  // The rest of the pairs: moving-moving in test order, and the obstacle rows.
+  moving_rest_.clear();
+  scene_rows_.clear();
+  std::vector<std::uint32_t> row_of(first_obstacle_body_, kNoPair);
+  for (std::uint32_t k = prefix_; k < body_pairs_.size(); ++k) {
+    const CandidateBodyPair& bp = body_pairs_[k];
+    if (bp.b < first_obstacle_body_) {
+      moving_rest_.push_back(MovingPair{bp.a, bp.b, k, bp.reach2});
+      continue;
+    }
+    if (row_of[bp.a] == kNoPair) {
+      row_of[bp.a] = static_cast<std::uint32_t>(scene_rows_.size());
+      const double reach = bodies_[bp.a].bound_radius + padding_ + slack;
+      scene_rows_.push_back(SceneRow{bp.a, row_of[bp.a], reach * reach});
+    }
+  }
+  std::sort(scene_rows_.begin(), scene_rows_.end(), [](const SceneRow& x, const SceneRow& y) { return x.body < y.body; });
+  for (std::uint32_t r = 0; r < scene_rows_.size(); ++r) {
+    row_of[scene_rows_[r].body] = r;
+    scene_rows_[r].row = r;
+  }
+  scene_pair_.assign(scene_rows_.size() * num_obstacles_, kNoPair);
+  for (std::uint32_t k = prefix_; k < body_pairs_.size(); ++k) {
+    const CandidateBodyPair& bp = body_pairs_[k];
+    if (bp.b < first_obstacle_body_) continue;
+    scene_pair_[static_cast<std::size_t>(row_of[bp.a]) * num_obstacles_ + (bp.b - first_obstacle_body_)] = k;
+  }
+}
+
+void CollisionWorld::updatePoses(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                                 CollisionContext& ctx) const {
+  linkPoses(q_left, q_right, ctx);
+  for (std::size_t bi = 0; bi < first_obstacle_body_; ++bi) poseBody(bi, ctx);
+  ctx.all_posed_ = true;
 }
 
 Eigen::Isometry3d CollisionWorld::shapePose(const CollisionContext& ctx, int i) const {
@@ -496,8 +694,10 @@ Eigen::Isometry3d CollisionWorld::shapePose(const CollisionContext& ctx, int i) 
   return X;
 }
 
-bool CollisionWorld::pairWithin(const CandidatePair& pair, const CollisionContext& ctx, double pad,
-                               double reach2) const {
+template <bool kBoxFilter, class Counter>
+bool CollisionWorld::pairWithinT(const CandidatePair& pair, const CollisionContext& ctx, double pad, double reach2,
+                                 Counter& count) const {
+  count.shapePretest();
   const CollisionContext::ShapePose& PA = ctx.poses_[pair.a];
   const CollisionContext::ShapePose& PB = ctx.poses_[pair.b];
   // Pre-test: bounding sphere vs bounding sphere, or (static b) a's bounding sphere vs b's local box.
@@ -508,6 +708,7 @@ bool CollisionWorld::pairWithin(const CandidatePair& pair, const CollisionContex
   } else if ((PA.c - PB.c).squaredNorm() > reach2) {
     return false;
   }
+  if (pair.narrow != narrow::kGjk) count.narrow(false);
   const std::uint16_t ia = pair.swapped ? pair.b : pair.a;
   const std::uint16_t ib = pair.swapped ? pair.a : pair.b;
   const CollisionShape& A = shapes_[ia];
@@ -529,6 +730,12 @@ bool CollisionWorld::pairWithin(const CandidatePair& pair, const CollisionContex
       return narrow::pointCylinderDistance(p, B.radius, B.half_length) <= A.radius + pad;
     }
     default: {
+      // The shapes' local boxes (exact bounds) first: separated by more than pad + slack_, the GJK would
+      // answer no too.
+      if (kBoxFilter && narrow::obbSeparated(QA.R * A.box_center + QA.p, QA.R, A.box_half, QB.R * B.box_center + QB.p, QB.R,
+                               B.box_half, pad + slack_))
+        return false;
+      count.narrow(true);
       const Eigen::Matrix3d R = QA.R.transpose() * QB.R;
       const Eigen::Vector3d t = QA.R.transpose() * (QB.p - QA.p);
       const Eigen::Vector3d guess = A.bound_center - (R * B.bound_center + t);
@@ -540,8 +747,19 @@ bool CollisionWorld::pairWithin(const CandidatePair& pair, const CollisionContex
   }
 }
 
+bool CollisionWorld::pairWithin(const CandidatePair& pair, const CollisionContext& ctx, double pad,
+                               double reach2) const {
+  NoCount none;
+  return pairWithinT<true>(pair, ctx, pad, reach2, none);
+}
+
 bool CollisionWorld::pairCollides(const CandidatePair& pair, const CollisionContext& ctx) const {
   return pairWithin(pair, ctx, padding_, pair.reach2);
+}
+
+bool CollisionWorld::pairCollidesUnfiltered(const CandidatePair& pair, const CollisionContext& ctx) const {
+  NoCount none;
+  return pairWithinT<false>(pair, ctx, padding_, pair.reach2, none);
 }
 
 double CollisionWorld::pairDistance(const CandidatePair& pair, const CollisionContext& ctx) const {
@@ -590,21 +808,107 @@ bool CollisionWorld::bodyPairCollides(const CandidateBodyPair& bp, const Collisi
   return false;
 }
 
-bool CollisionWorld::isValid(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
-                             CollisionContext& ctx) const {
-  updatePoses(q_left, q_right, ctx);
+template <class Counter>
+bool CollisionWorld::lazyBodyPair(std::uint32_t k, CollisionContext& ctx, Counter& count) const {
+  // bodyPairCollides, posing the two bodies' shapes only when the body pre-test passes.
+  const CandidateBodyPair& bp = body_pairs_[k];
+  count.bodyPretest();
+  const Eigen::Vector3d& ca = ctx.body_c_[bp.a];
+  if (bp.b_static) {
+    const CollisionShape& B = shapes_[pairs_[bp.begin].b];
+    const CollisionContext::ShapePose& PB = ctx.poses_[pairs_[bp.begin].b];
+    const Eigen::Vector3d c = PB.R.transpose() * (ca - PB.p) - B.box_center;
+    if (narrow::pointBoxDistance2(c, B.box_half) > bp.reach2) return false;
+  } else if ((ca - ctx.body_c_[bp.b]).squaredNorm() > bp.reach2) {
+    return false;
+  }
+  return lazyShapePairs(bp, ctx, count);
+}
+
+template <class Counter>
+bool CollisionWorld::lazyShapePairs(const CandidateBodyPair& bp, CollisionContext& ctx, Counter& count) const {
+  count.bodyPassed();
+  for (const std::uint16_t b : {bp.a, bp.b}) {
+    if (b < first_obstacle_body_ && ctx.posed_[b] != ctx.epoch_) {
+      poseBody(b, ctx);
+      ctx.posed_[b] = ctx.epoch_;
+    }
+  }
+  for (std::uint32_t i = bp.begin; i < bp.end; ++i)
+    if (pairWithinT<true>(pairs_[i], ctx, padding_, pairs_[i].reach2, count)) return true;
+  return false;
+}
+
+template <class Counter>
+bool CollisionWorld::validImpl(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                               CollisionContext& ctx, Counter& count) const {
+  linkPoses(q_left, q_right, ctx);
+  ctx.all_posed_ = false;
+  if (++ctx.epoch_ == 0) {  // wrapped: forget every mark
+    std::fill(ctx.posed_.begin(), ctx.posed_.end(), 0u);
+    ctx.epoch_ = 1;
+  }
   const std::uint32_t n = static_cast<std::uint32_t>(body_pairs_.size());
   if (n == 0) return true;
+  // The pair that collided last, then the greedy prefix, then the rest: every pair is reached once, and the
+  // answer (any pair colliding) does not depend on the order.
   const std::uint32_t first = ctx.last_hit_ < n ? ctx.last_hit_ : 0;
-  if (bodyPairCollides(body_pairs_[first], ctx)) return false;
-  for (std::uint32_t k = 0; k < n; ++k) {
-    if (k == first) continue;
-    if (bodyPairCollides(body_pairs_[k], ctx)) {
-      ctx.last_hit_ = k;
-      return false;
+  if (lazyBodyPair(first, ctx, count)) return false;
+  for (std::uint32_t k = 0; k < prefix_; ++k) {
+    if (k == first || !lazyBodyPair(k, ctx, count)) continue;
+    ctx.last_hit_ = k;
+    return false;
+  }
+  const Eigen::Vector3d* centre = ctx.body_c_.data();
+  for (const MovingPair& p : moving_rest_) {
+    count.bodyPretest();
+    if ((centre[p.a] - centre[p.b]).squaredNorm() > p.reach2) continue;  // bodyPairCollides' pre-test
+    if (p.k == first || !lazyShapePairs(body_pairs_[p.k], ctx, count)) continue;
+    ctx.last_hit_ = p.k;
+    return false;
+  }
+  // Each moving body's sphere down the obstacle hierarchy; at a leaf, the body pair's exact pre-test.
+  std::int32_t stack[64];
+  for (const SceneRow& row : scene_rows_) {
+    const Eigen::Vector3d& c = ctx.body_c_[row.body];
+    const std::uint32_t* pair_of = scene_pair_.data() + static_cast<std::size_t>(row.row) * num_obstacles_;
+    int top = 0;
+    std::int32_t node = 0;
+    for (;;) {
+      const BvhNode& nd = bvh_[static_cast<std::size_t>(node)];
+      count.bvhNode();
+      const double ex = std::max({nd.lo[0] - c.x(), c.x() - nd.hi[0], 0.0});
+      const double ey = std::max({nd.lo[1] - c.y(), c.y() - nd.hi[1], 0.0});
+      const double ez = std::max({nd.lo[2] - c.z(), c.z() - nd.hi[2], 0.0});
+      if (!(ex * ex + ey * ey + ez * ez > row.reach2)) {  // NaN centres go on to the exact tests
+        if (nd.left >= 0) {
+          stack[top++] = nd.right;
+          node = nd.left;
+          continue;
+        }
+        const std::uint32_t k = pair_of[-1 - nd.left];
+        if (k != kNoPair && k != first && lazyBodyPair(k, ctx, count)) {
+          ctx.last_hit_ = k;
+          return false;
+        }
+      }
+      if (top == 0) break;
+      node = stack[--top];
     }
   }
   return true;
+}
+
+bool CollisionWorld::isValid(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                             CollisionContext& ctx) const {
+  NoCount none;
+  return validImpl(q_left, q_right, ctx, none);
+}
+
+bool CollisionWorld::isValidCounted(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                                    CollisionContext& ctx, CheckCounts& counts) const {
+  Counting c{counts};
+  return validImpl(q_left, q_right, ctx, c);
 }
 
 bool CollisionWorld::isClear(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,

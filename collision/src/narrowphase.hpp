@@ -92,6 +92,42 @@ inline double pointCylinderDistance(const Eigen::Vector3d& p, double radius, dou
   return std::sqrt(er * er + ez * ez);
 }
 
+/// Separating-axis test of two oriented boxes (centre c, axes the columns of R, half extents h, all in one
+/// frame): true only when some axis of the 15 proves them farther apart than `gap` (>= 0). A filter in
+/// front of the GJK, which must then give "not within gap" too: |R_ij| is widened by kObbEpsilon, which
+/// makes every projected radius larger (the cross-product axes of nearly parallel edges, whose rounding
+/// would otherwise decide the test, never separate), and `gap` is taken wide by the caller's slack.
+inline constexpr double kObbEpsilon = 1e-6;
+inline bool obbSeparated(const Eigen::Vector3d& ca, const Eigen::Matrix3d& Ra, const Eigen::Vector3d& ha,
+                         const Eigen::Vector3d& cb, const Eigen::Matrix3d& Rb, const Eigen::Vector3d& hb, double gap) {
+  const Eigen::Matrix3d R = Ra.transpose() * Rb;  // b's axes in a's frame
+  const Eigen::Vector3d t = Ra.transpose() * (cb - ca);
+  Eigen::Matrix3d A;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) A(i, j) = std::abs(R(i, j)) + kObbEpsilon;
+  // a's face axes (unit): |t_i| > ha_i + sum_j hb_j |R_ij| + gap.
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(t[i]) > ha[i] + hb[0] * A(i, 0) + hb[1] * A(i, 1) + hb[2] * A(i, 2) + gap) return true;
+  // b's face axes.
+  for (int j = 0; j < 3; ++j)
+    if (std::abs(t[0] * R(0, j) + t[1] * R(1, j) + t[2] * R(2, j)) >
+        ha[0] * A(0, j) + ha[1] * A(1, j) + ha[2] * A(2, j) + hb[j] + gap)
+      return true;
+  // Cross axes a_i x b_j (length <= 1, so a gap of `gap` along the unit axis is at least gap * |L| <= gap).
+  for (int i = 0; i < 3; ++i) {
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int j = 0; j < 3; ++j) {
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double dist = std::abs(t[i2] * R(i1, j) - t[i1] * R(i2, j));
+      const double ra = ha[i1] * A(i2, j) + ha[i2] * A(i1, j);
+      const double rb = hb[j1] * A(i, j2) + hb[j2] * A(i, j1);
+      const double len = std::sqrt(std::max(0.0, 1.0 - R(i, j) * R(i, j)));
+      if (dist > ra + rb + gap * len) return true;
+    }
+  }
+  return false;
+}
+
 /// The GJK simplex: up to 4 points of the Minkowski difference A - B.
 struct Simplex {
   Eigen::Vector3d p[4];

@@ -127,6 +127,24 @@ struct CollisionReport {
 
 enum class ReportMode { kFirst, kAll };
 
+/// What one isValid call did (CollisionWorld::isValidCounted): the work left after each stage of pre-tests.
+struct CheckCounts {
+  int body_pretests = 0;   ///< exact body-pair pre-tests run (bounding spheres / sphere vs obstacle box)
+  int body_passed = 0;     ///< body pairs that passed them (their shape pairs were looked at)
+  int shape_pretests = 0;  ///< shape-pair pre-tests run
+  int narrow_tests = 0;    ///< narrow-phase kernels run (closed forms and GJK)
+  int gjk_tests = 0;       ///< of which GJK
+  int bvh_nodes = 0;       ///< obstacle-hierarchy nodes visited (the cheap broad phase before the body pre-tests)
+  void add(const CheckCounts& o) {
+    body_pretests += o.body_pretests;
+    body_passed += o.body_passed;
+    shape_pretests += o.shape_pretests;
+    narrow_tests += o.narrow_tests;
+    gjk_tests += o.gjk_tests;
+    bvh_nodes += o.bvh_nodes;
+  }
+};
+
 /// Result of CollisionWorld::minimumDistance.
 struct DistanceReport {
   double distance = 0.0;  ///< smallest distance over the pairs of the mask (m); 0 when a pair penetrates
@@ -155,6 +173,11 @@ class CollisionContext {
   std::vector<ShapePose> poses_;
   std::vector<Eigen::Vector3d> body_c_;  // world centre of every body's bounding sphere
   std::uint32_t last_hit_ = 0;  // body pair that collided last: tested first (move-to-front of one)
+  // isValid poses shapes lazily, body by body: body b's shapes are posed when posed_[b] == epoch_.
+  // all_posed_: every shape is posed (updatePoses and the queries built on it).
+  std::vector<std::uint32_t> posed_;
+  std::uint32_t epoch_ = 0;
+  bool all_posed_ = true;
 };
 
 class CollisionWorld {
@@ -170,13 +193,17 @@ class CollisionWorld {
   /// q_left/q_right sizes equal the arms' dof; ctx made from this world. No heap allocation.
   [[nodiscard]] bool isValid(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
                              CollisionContext& ctx) const;
+  /// isValid, counting the work done in `counts` (added to it). Same result, same order, a little slower.
+  [[nodiscard]] bool isValidCounted(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                                    CollisionContext& ctx, CheckCounts& counts) const;
   /// True when no pair with an obstacle is closer than `scene_distance` and no other candidate pair closer than
   /// `moving_distance` (m, >= 0; used instead of the world's padding), with the same pre-tests and kernels as
   /// isValid: one world answers clearance questions at any distance (the acceptance of a trajectory). Scans the
   /// pairs in their stored order. No heap allocation.
   [[nodiscard]] bool isClear(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
                              CollisionContext& ctx, double moving_distance, double scene_distance) const;
-  /// isClear on the poses already in ctx (from updatePoses or any query). No heap allocation.
+  /// isClear on the poses already in ctx (from updatePoses, isClear, check or minimumDistance; isValid poses
+  /// only the bodies it needs). No heap allocation.
   [[nodiscard]] bool isClearAt(const CollisionContext& ctx, double moving_distance, double scene_distance) const;
   /// Same test, naming the colliding body pairs in `report` (the first found, or all). Allocates (names).
   void check(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right, CollisionContext& ctx,
@@ -187,14 +214,19 @@ class CollisionWorld {
                                                const Eigen::Ref<const VectorX>& q_right, CollisionContext& ctx,
                                                PairClassMask classes = kAllPairClasses) const;
 
-  /// Computes the world poses of every shape for (q_left, q_right) into ctx (done by every query; exposed for
-  /// tools that draw the geometry). No heap allocation.
+  /// Computes the world poses of every shape for (q_left, q_right) into ctx (done by every query but isValid,
+  /// which poses a body's shapes only when a pair of it passes its body pre-test; exposed for tools that draw
+  /// the geometry). No heap allocation.
   void updatePoses(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
                    CollisionContext& ctx) const;
-  /// World pose of shape i after updatePoses / any query on ctx.
+  /// World pose of shape i after updatePoses / isClear / check / minimumDistance on ctx.
   [[nodiscard]] Eigen::Isometry3d shapePose(const CollisionContext& ctx, int i) const;
-  /// Tests one candidate pair on the poses in ctx (with padding). Internal hook for tests and tools.
+  /// Tests one candidate pair on the poses in ctx (with padding; poses from updatePoses). Internal hook for
+  /// tests and tools.
   [[nodiscard]] bool pairCollides(const CandidatePair& pair, const CollisionContext& ctx) const;
+  /// pairCollides without the local-box filter in front of the GJK: the plain narrow phase the tests hold the
+  /// filtered one to.
+  [[nodiscard]] bool pairCollidesUnfiltered(const CandidatePair& pair, const CollisionContext& ctx) const;
 
   [[nodiscard]] const std::vector<CollisionBody>& bodies() const { return bodies_; }
   [[nodiscard]] const std::vector<CollisionShape>& shapes() const { return shapes_; }
@@ -202,7 +234,7 @@ class CollisionWorld {
   [[nodiscard]] const std::vector<CandidatePair>& candidatePairs() const { return pairs_; }
   /// Candidate body pairs in test order (each a range of candidatePairs()).
   [[nodiscard]] const std::vector<CandidateBodyPair>& candidateBodyPairs() const { return body_pairs_; }
-  /// Tests one candidate body pair (pre-test, then its shape pairs) on the poses in ctx.
+  /// Tests one candidate body pair (pre-test, then its shape pairs) on the poses in ctx (from updatePoses).
   [[nodiscard]] bool bodyPairCollides(const CandidateBodyPair& pair, const CollisionContext& ctx) const;
   /// True when the body pair (i, j) is never tested (allowed collision, both static, or i == j).
   [[nodiscard]] bool isAllowed(int body_i, int body_j) const {
@@ -223,8 +255,24 @@ class CollisionWorld {
   double pairDistance(const CandidatePair& pair, const CollisionContext& ctx) const;
   // The narrow phase of one pair with padding `pad`, after its pre-test against the squared threshold reach2.
   bool pairWithin(const CandidatePair& pair, const CollisionContext& ctx, double pad, double reach2) const;
+  template <bool kBoxFilter, class Counter>
+  bool pairWithinT(const CandidatePair& pair, const CollisionContext& ctx, double pad, double reach2,
+                   Counter& count) const;
   void orderPairs(const CollisionWorldOptions& options);
   void rebuildPairs(const std::vector<std::vector<std::uint32_t>>& shape_order);
+  // Hot path of isValid (lazy poses, the ordered prefix, then the broad phase over the rest).
+  void layoutBodies();
+  void buildBroadPhase(int ordering_samples);
+  void linkPoses(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                 CollisionContext& ctx) const;
+  void poseBody(std::size_t body, CollisionContext& ctx) const;
+  template <class Counter>
+  bool lazyBodyPair(std::uint32_t k, CollisionContext& ctx, Counter& count) const;
+  template <class Counter>
+  bool lazyShapePairs(const CandidateBodyPair& bp, CollisionContext& ctx, Counter& count) const;
+  template <class Counter>
+  bool validImpl(const Eigen::Ref<const VectorX>& q_left, const Eigen::Ref<const VectorX>& q_right,
+                 CollisionContext& ctx, Counter& count) const;
 
   std::shared_ptr<const BimanualSetup> setup_;
   std::vector<CollisionBody> bodies_;
@@ -238,6 +286,44 @@ class CollisionWorld {
   std::vector<std::pair<int, int>> moving_[2];
   int num_static_begin_ = 0;  // shapes [num_static_begin_, size) are obstacles
   double padding_ = 0.0;
+
+  // --- isValid's layout (buildBroadPhase) ---
+  // Shapes of body b: [body_shapes_[b], body_shapes_[b + 1]) (shapes are stored body by body).
+  std::vector<std::uint32_t> body_shapes_;
+  // Body pairs [0, prefix_) of the greedy order are tested first, in order (they cover most colliding
+  // samples); the rest through the broad phase below. Every candidate body pair is reached exactly once.
+  std::uint32_t prefix_ = 0;
+  // The rest of the pairs between two moving bodies, in test order, with what their pre-test reads.
+  struct MovingPair {
+    std::uint16_t a;
+    std::uint16_t b;
+    std::uint32_t k;  // body pair index
+    double reach2;
+  };
+  std::vector<MovingPair> moving_rest_;
+  // The rest of the pairs with an obstacle: a bounding-volume hierarchy over the obstacles (axis-aligned
+  // boxes enclosing each obstacle's pre-test volume, widened by a slack far above rounding), queried with each
+  // moving body's sphere; a leaf names an obstacle slot, scene_pair_[row * num_obstacles_ + slot] the body
+  // pair (kNoPair when that pair is allowed or in the prefix).
+  struct BvhNode {
+    double lo[3];
+    double hi[3];
+    std::int32_t left;   // child index, or -1 - obstacle slot for a leaf
+    std::int32_t right;
+  };
+  static constexpr std::uint32_t kNoPair = 0xffffffffu;
+  std::vector<BvhNode> bvh_;
+  std::vector<std::uint32_t> scene_pair_;
+  struct SceneRow {
+    std::uint32_t body;   // moving body
+    std::uint32_t row;    // index into scene_pair_ rows
+    double reach2;        // (bounding radius + padding + slack)^2
+  };
+  std::vector<SceneRow> scene_rows_;  // moving bodies with at least one such pair
+  std::uint32_t first_obstacle_body_ = 0;
+  std::uint32_t num_obstacles_ = 0;
+  std::vector<int> greedy_gain_;
+  double slack_ = 0.0;  // widening of every filter in front of an exact test (m), see kBroadSlack  // newly covered samples of each body pair of the greedy order (orderPairs)
 };
 
 }  // namespace duet
