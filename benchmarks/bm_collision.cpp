@@ -5,8 +5,13 @@
 //   BM_CollisionCheckFree/<setup>/<scene> the same on the collision-free half only (no early exit: every pair)
 //   BM_CollisionCheckFcl/<setup>/<scene>  the plain-FCL baseline (same candidate pairs and order, FCL AABB
 //                                         pre-test, fcl::collide with libccd, Convexd hulls)
+//   BM_CollisionFk/<setup>/<scene>        the two forwardKinematicsAll passes alone on the same states (the FK
+//                                         share of BM_CollisionCheck; kinematics/ owns it)
+// BM_CollisionCheck* report the work of one check, mean over their states (CollisionWorld::isValidCounted):
+// body_pretests (exact body-pair pre-tests), body_passed, shape_pretests, narrow (kernels run), gjk, bvh_nodes,
+// posed (moving bodies whose shapes were posed).
 // UR5 and Gen3 carry their T1 held object (attached to the left tool); the iiwa shelves setup has none.
-// Run: build-col/benchmarks/duet_benchmarks --benchmark_filter=Collision --benchmark_repetitions=5
+// Run: build/benchmarks/duet_benchmarks --benchmark_filter=Collision --benchmark_repetitions=10
 //      --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
@@ -93,7 +98,39 @@ void bmCheck(benchmark::State& state, std::shared_ptr<CollisionBench> b, bool fr
   state.counters["collision_fraction"] = free_only ? 0.0 : b->collision_fraction;
   state.counters["pairs"] = static_cast<double>(b->world->candidatePairs().size());
   state.counters["body_pairs"] = static_cast<double>(b->world->candidateBodyPairs().size());
+  // The work of one check, mean over the states in the order the loop visits them (a fresh context, as above).
+  duet::CollisionContext count_ctx(*b->world);
+  duet::CheckCounts counts;
+  for (const auto& s : states) benchmark::DoNotOptimize(b->world->isValidCounted(s.first, s.second, count_ctx, counts));
+  const double n = static_cast<double>(states.size());
+  state.counters["body_pretests"] = counts.body_pretests / n;
+  state.counters["body_passed"] = counts.body_passed / n;
+  state.counters["shape_pretests"] = counts.shape_pretests / n;
+  state.counters["narrow"] = counts.narrow_tests / n;
+  state.counters["gjk"] = counts.gjk_tests / n;
+  state.counters["bvh_nodes"] = counts.bvh_nodes / n;
+  state.counters["posed"] = counts.bodies_posed / n;
   benchmark::DoNotOptimize(collisions);
+}
+
+void bmFk(benchmark::State& state, std::shared_ptr<CollisionBench> b) {
+  if (!b) {
+    state.SkipWithError("cannot load setup/scene");
+    return;
+  }
+  std::vector<Eigen::Isometry3d> X[2];
+  for (int a = 0; a < 2; ++a)
+    X[a].resize(static_cast<std::size_t>(b->setup.arms[a].model->numLinks()));
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& s = b->states[i];
+    b->setup.arms[0].model->forwardKinematicsAll(s.first, X[0].data());
+    b->setup.arms[1].model->forwardKinematicsAll(s.second, X[1].data());
+    benchmark::DoNotOptimize(X[0].data());
+    benchmark::DoNotOptimize(X[1].data());
+    benchmark::ClobberMemory();
+    i = (i + 1) % b->states.size();
+  }
 }
 
 void bmCheckFcl(benchmark::State& state, std::shared_ptr<CollisionBench> b) {
@@ -136,6 +173,7 @@ struct Registration {
                                    [get](benchmark::State& st) { bmCheck(st, get(), true); });
       benchmark::RegisterBenchmark(("BM_CollisionCheckFcl/" + suffix).c_str(),
                                    [get](benchmark::State& st) { bmCheckFcl(st, get()); });
+      benchmark::RegisterBenchmark(("BM_CollisionFk/" + suffix).c_str(), [get](benchmark::State& st) { bmFk(st, get()); });
     }
   }
 };

@@ -58,6 +58,7 @@ struct NoCount {
   void shapePretest() {}
   void narrow(bool /*gjk*/) {}
   void bvhNode() {}
+  void posed() {}
 };
 struct Counting {
   CheckCounts& c;
@@ -69,6 +70,7 @@ struct Counting {
     c.gjk_tests += gjk ? 1 : 0;
   }
   void bvhNode() { ++c.bvh_nodes; }
+  void posed() { ++c.bodies_posed; }
 };
 
 // Slack of the broad phase's boxes (m, plus this much per m of coordinate): far above the rounding of the
@@ -832,6 +834,7 @@ bool CollisionWorld::lazyShapePairs(const CandidateBodyPair& bp, CollisionContex
     if (b < first_obstacle_body_ && ctx.posed_[b] != ctx.epoch_) {
       poseBody(b, ctx);
       ctx.posed_[b] = ctx.epoch_;
+      count.posed();
     }
   }
   for (std::uint32_t i = bp.begin; i < bp.end; ++i)
@@ -877,9 +880,9 @@ bool CollisionWorld::validImpl(const Eigen::Ref<const VectorX>& q_left, const Ei
     for (;;) {
       const BvhNode& nd = bvh_[static_cast<std::size_t>(node)];
       count.bvhNode();
-      const double ex = std::max({nd.lo[0] - c.x(), c.x() - nd.hi[0], 0.0});
-      const double ey = std::max({nd.lo[1] - c.y(), c.y() - nd.hi[1], 0.0});
-      const double ez = std::max({nd.lo[2] - c.z(), c.z() - nd.hi[2], 0.0});
+      const double ex = std::max(std::max(nd.lo[0] - c.x(), c.x() - nd.hi[0]), 0.0);
+      const double ey = std::max(std::max(nd.lo[1] - c.y(), c.y() - nd.hi[1]), 0.0);
+      const double ez = std::max(std::max(nd.lo[2] - c.z(), c.z() - nd.hi[2]), 0.0);
       if (!(ex * ex + ey * ey + ez * ez > row.reach2)) {  // NaN centres go on to the exact tests
         if (nd.left >= 0) {
           stack[top++] = nd.right;

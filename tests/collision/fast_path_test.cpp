@@ -149,6 +149,7 @@ TEST_CASE("the counted isValid does the work the broad phase promises", "[collis
     CHECK(c.body_passed <= c.body_pretests);
     CHECK(c.narrow_tests <= c.shape_pretests);
     CHECK(c.gjk_tests <= c.narrow_tests);
+    CHECK(c.bodies_posed <= static_cast<int>(world.bodies().size()));
     if (!valid) {
       CHECK(c.narrow_tests >= 1);
     }

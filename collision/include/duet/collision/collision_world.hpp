@@ -135,6 +135,7 @@ struct CheckCounts {
   int narrow_tests = 0;    ///< narrow-phase kernels run (closed forms and GJK)
   int gjk_tests = 0;       ///< of which GJK
   int bvh_nodes = 0;       ///< obstacle-hierarchy nodes visited (the cheap broad phase before the body pre-tests)
+  int bodies_posed = 0;    ///< moving bodies whose shapes were posed (isValid poses lazily)
   void add(const CheckCounts& o) {
     body_pretests += o.body_pretests;
     body_passed += o.body_passed;
@@ -142,6 +143,7 @@ struct CheckCounts {
     narrow_tests += o.narrow_tests;
     gjk_tests += o.gjk_tests;
     bvh_nodes += o.bvh_nodes;
+    bodies_posed += o.bodies_posed;
   }
 };
 
