@@ -89,7 +89,7 @@ bool projectMotion(const BimanualSystem& sys, const BimanualSystem* swapped, Pro
   const int nL = sys.leaderDof(), nF = sys.followerDof();
   const int offset = follower ? nL : 0;           // the re-solved arm's block in q
   const int m = follower ? nF : nL;
-  const int kept = follower ? 0 : nF;              // the kept arm's block
+  const int kept = follower ? 0 : nL;              // the kept arm's block
   const int nk = follower ? nL : nF;
   VectorX center = q.segment(offset, m);
   if (!refined) chart_sys.refineLift(q.segment(kept, nk), center, ws);  // differences between refined re-solves
