@@ -794,17 +794,20 @@ double CollisionWorld::pairDistance(const CandidatePair& pair, const CollisionCo
   }
 }
 
-bool CollisionWorld::bodyPairCollides(const CandidateBodyPair& bp, const CollisionContext& ctx) const {
+bool CollisionWorld::bodiesMayTouch(const CandidateBodyPair& bp, const CollisionContext& ctx) const {
   const Eigen::Vector3d& ca = ctx.body_c_[bp.a];
   if (bp.b_static) {
     // Obstacles are single shapes: a's body sphere against the obstacle's box.
     const CollisionShape& B = shapes_[pairs_[bp.begin].b];
     const CollisionContext::ShapePose& PB = ctx.poses_[pairs_[bp.begin].b];
     const Eigen::Vector3d c = PB.R.transpose() * (ca - PB.p) - B.box_center;
-    if (narrow::pointBoxDistance2(c, B.box_half) > bp.reach2) return false;
-  } else if ((ca - ctx.body_c_[bp.b]).squaredNorm() > bp.reach2) {
-    return false;
+    return narrow::pointBoxDistance2(c, B.box_half) <= bp.reach2;
   }
+  return (ca - ctx.body_c_[bp.b]).squaredNorm() <= bp.reach2;
+}
+
+bool CollisionWorld::bodyPairCollides(const CandidateBodyPair& bp, const CollisionContext& ctx) const {
+  if (!bodiesMayTouch(bp, ctx)) return false;
   for (std::uint32_t i = bp.begin; i < bp.end; ++i)
     if (pairCollides(pairs_[i], ctx)) return true;
   return false;
@@ -815,15 +818,7 @@ bool CollisionWorld::lazyBodyPair(std::uint32_t k, CollisionContext& ctx, Counte
   // bodyPairCollides, posing the two bodies' shapes only when the body pre-test passes.
   const CandidateBodyPair& bp = body_pairs_[k];
   count.bodyPretest();
-  const Eigen::Vector3d& ca = ctx.body_c_[bp.a];
-  if (bp.b_static) {
-    const CollisionShape& B = shapes_[pairs_[bp.begin].b];
-    const CollisionContext::ShapePose& PB = ctx.poses_[pairs_[bp.begin].b];
-    const Eigen::Vector3d c = PB.R.transpose() * (ca - PB.p) - B.box_center;
-    if (narrow::pointBoxDistance2(c, B.box_half) > bp.reach2) return false;
-  } else if ((ca - ctx.body_c_[bp.b]).squaredNorm() > bp.reach2) {
-    return false;
-  }
+  if (!bodiesMayTouch(bp, ctx)) return false;
   return lazyShapePairs(bp, ctx, count);
 }
 

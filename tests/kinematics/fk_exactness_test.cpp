@@ -14,18 +14,10 @@ using namespace duet;
 
 namespace {
 
-struct RobotCase {
-  const char* name;
-  const char* urdf;
-  const char* base;
-  const char* tip;
-};
-const RobotCase kRobots[] = {
-    {"ur5", "urdf/ur5.urdf", "base_link", "tool0"},
-    {"iiwa14", "urdf/iiwa14_convex.urdf", "base", "iiwa_link_7"},
-    {"gen3", "urdf/kinova_gen3.urdf", "base_link", "end_effector_link"},
-    {"odd", nullptr, "b", "tip"},
-};
+using test::RobotCase;
+// The shipped arms and the made-up chain below (urdf null).
+const RobotCase kRobots[] = {test::kShippedArms[0], test::kShippedArms[1], test::kShippedArms[2],
+                             {"odd", nullptr, "b", "tip"}};
 
 // A made-up chain for the paths no shipped robot takes: axes other than +z (x, -z, a skew axis), a prismatic
 // joint, a dense origin rotation, a one-plane rotation about y, and a fixed tip whose rotation is a signed

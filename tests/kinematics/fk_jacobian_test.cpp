@@ -13,17 +13,8 @@ using namespace duet;
 
 namespace {
 
-struct RobotCase {
-  const char* name;
-  const char* urdf;
-  const char* base;
-  const char* tip;
-};
-const RobotCase kRobots[] = {
-    {"ur5", "urdf/ur5.urdf", "base_link", "tool0"},
-    {"iiwa14", "urdf/iiwa14_convex.urdf", "base", "iiwa_link_7"},
-    {"gen3", "urdf/kinova_gen3.urdf", "base_link", "end_effector_link"},
-};
+using test::RobotCase;
+const auto& kRobots = test::kShippedArms;
 
 RobotModel load(const std::string& path, const std::string& base, const std::string& tip) {
   auto m = RobotModel::fromUrdfFile(path, base, tip);

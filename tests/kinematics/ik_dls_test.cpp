@@ -13,17 +13,8 @@ using namespace duet;
 
 namespace {
 
-struct RobotCase {
-  const char* name;
-  const char* urdf;
-  const char* base;
-  const char* tip;
-};
-const RobotCase kRobots[] = {
-    {"ur5", "urdf/ur5.urdf", "base_link", "tool0"},
-    {"iiwa14", "urdf/iiwa14_convex.urdf", "base", "iiwa_link_7"},
-    {"gen3", "urdf/kinova_gen3.urdf", "base_link", "end_effector_link"},
-};
+using test::RobotCase;
+const auto& kRobots = test::kShippedArms;
 
 std::shared_ptr<const RobotModel> loadRobot(const RobotCase& r) {
   auto m = RobotModel::fromUrdfFile(test::robotsPath(r.urdf), r.base, r.tip);

@@ -238,6 +238,9 @@ class CollisionWorld {
   [[nodiscard]] const std::vector<CandidateBodyPair>& candidateBodyPairs() const { return body_pairs_; }
   /// Tests one candidate body pair (pre-test, then its shape pairs) on the poses in ctx (from updatePoses).
   [[nodiscard]] bool bodyPairCollides(const CandidateBodyPair& pair, const CollisionContext& ctx) const;
+  /// The body pre-test of bodyPairCollides: the two bodies' bounding spheres (a sphere against an obstacle's
+  /// box) within the pair's reach. Needs the body centres of ctx current (any query), not the shapes' poses.
+  [[nodiscard]] bool bodiesMayTouch(const CandidateBodyPair& pair, const CollisionContext& ctx) const;
   /// True when the body pair (i, j) is never tested (allowed collision, both static, or i == j).
   [[nodiscard]] bool isAllowed(int body_i, int body_j) const {
     return allowed_[static_cast<std::size_t>(body_i) * bodies_.size() + static_cast<std::size_t>(body_j)] != 0;
