@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "duet/trajectory/seidel_lp.hpp"
@@ -63,8 +65,8 @@ void ToppraWorkspace::reserve(int max_gridpoints) {
 void ToppraWorkspace::resize(int gridpoints, int dof) {
   reserve(gridpoints);
   const auto n = static_cast<std::size_t>(gridpoints);
-  alpha_.resize(n * static_cast<std::size_t>(dof));
-  beta_.resize(n * static_cast<std::size_t>(dof));
+  alpha_.resize(n * static_cast<std::size_t>(kMaxDof));  // kMaxDof lanes per gridpoint, 0 past dof
+  beta_.resize(n * static_cast<std::size_t>(kMaxDof));
   for (auto* v : {&s_, &xv_, &xm_, &hi_, &x_, &u_, &sdot_, &t_}) v->resize(n);
   const auto rows = static_cast<std::size_t>(2 * dof + 2);
   for (auto* v : {&rp_, &rq_, &rlo_, &rhi_}) v->resize(rows);
@@ -113,6 +115,57 @@ int Toppra::gridpointCount(const PathSpline& path) const {
 }
 
 namespace {
+
+// Two doubles in one SSE2 register (GCC/Clang vector extension): the passes below work on rows of kLanes
+// (= kMaxDof) doubles, joints past the path's dof set to 0, two lanes per operation.
+using V2 = double __attribute__((vector_size(16)));
+using M2 = std::int64_t __attribute__((vector_size(16)));  // lane masks (comparisons give -1 or 0)
+constexpr int kLanes = kMaxDof;
+
+inline V2 load2(const double* p) {
+  V2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline V2 splat(double a) { return V2{a, a}; }
+inline V2 vabs(V2 a) {
+  constexpr std::int64_t kMask = 0x7fffffffffffffff;
+  return reinterpret_cast<V2>(reinterpret_cast<M2>(a) & M2{kMask, kMask});
+}
+inline V2 vmax(V2 a, V2 b) { return a > b ? a : b; }
+inline V2 vmin(V2 a, V2 b) { return a < b ? a : b; }
+inline double hmax(V2 a) { return std::max(a[0], a[1]); }
+inline double hmin(V2 a) { return std::min(a[0], a[1]); }
+inline bool anyLane(M2 m) { return (m[0] | m[1]) != 0; }
+
+// One two-sided LP row lo <= p u + q x <= hi.
+struct LpRow {
+  double p, q, lo, hi;
+};
+// The LP's feasibility tolerance for a bound (solveLp2's rule).
+inline double lpTol(double bound) { return trajectory_tol::kLpFeasibility * (1.0 + std::abs(bound)); }
+// Rows a backward stage may insert before it hands over to solveLp2 (at most 2 kMaxDof + 2 rows exist).
+constexpr int kMaxInsertions = 2 * kMaxDof + 2;
+
+/// Intersects [t_lo, t_hi] with {t : lo <= a t + b <= hi} (solveLp2's rule); false if the row alone is
+/// infeasible (a == 0 and b outside [lo, hi]). Updates which row bounds each side.
+inline bool clipInterval(double a, double b, double lo, double hi, int row, double& t_lo, double& t_hi,
+                         int& lo_row, int& hi_row) {
+  if (std::abs(a) <= 1e-13) return b >= lo - lpTol(lo) && b <= hi + lpTol(hi);
+  const double ia = 1.0 / a;
+  double t1 = (lo - b) * ia;  // may be -inf/+inf when lo is infinite
+  double t2 = (hi - b) * ia;
+  if (a < 0.0) std::swap(t1, t2);
+  if (t1 > t_lo) {
+    t_lo = t1;
+    lo_row = row;
+  }
+  if (t2 < t_hi) {
+    t_hi = t2;
+    hi_row = row;
+  }
+  return true;
+}
 
 ToppraResult invalid(InvalidInputReason r, int joint = -1) {
   ToppraResult res;
@@ -199,16 +252,23 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   }
   const double u_cap = 2.0 * x_cap / min_ds;  // |u| beyond this would leave [0, x_cap] within one interval
   const bool interp = settings_.discretization == Discretization::kInterpolation;
+  // With GridMode::kKnots: the velocity peaks inside intervals and the midpoint velocity row (below).
+  const bool mid = settings_.grid == GridMode::kKnots;
+  const int pairs = (n + 1) / 2;  // lane pairs holding the joints (the rest of a row's kMaxDof lanes are 0)
 
-  double inv_a[kMaxDof];
-  double v2[kMaxDof];
+  // Per-joint constants, 0 in the lanes past n so that those lanes add nothing to any row or bound.
+  alignas(16) double inv_a[kMaxDof] = {};
+  alignas(16) double v2[kMaxDof] = {};
+  alignas(16) double inv_va2[kMaxDof] = {};  // a_j^2 / v_j^2: (q'/a)^2 times this is (q'/v)^2
   for (int j = 0; j < n; ++j) {
     inv_a[j] = 1.0 / (as * limits_.acceleration[j]);
     const double v = vs * limits_.velocity[j];
     v2[j] = v * v;
+    inv_va2[j] = 1.0 / (inv_a[j] * inv_a[j] * v2[j]);
   }
 
   // ---- pass 1: path derivatives at the gridpoints, normalized by the acceleration limits ----
+  // One row of kMaxDof lanes per gridpoint (joints past n are 0), computed once and read by every later pass.
   {
     double dq[kMaxDof];
     double ddq[kMaxDof];
@@ -217,53 +277,59 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
       const double s = ws.s_[i];
       seg = path.findSegment(s, seg);
       path.evaluateInSegment(seg, s, nullptr, dq, ddq);
-      double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
-      double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
+      double* al = ws.alpha_.data() + i * kLanes;
+      double* be = ws.beta_.data() + i * kLanes;
       for (int j = 0; j < n; ++j) {
         al[j] = dq[j] * inv_a[j];
         be[j] = ddq[j] * inv_a[j];
       }
+      for (int j = n; j < kLanes; ++j) al[j] = be[j] = 0.0;
     }
   }
-  // Velocity bound at each gridpoint: x_i <= min_j v_j^2 / q'_j(s_i)^2. With GridMode::kKnots also, for each
-  // adjacent interval where |q'_j| peaks strictly inside (q'/a = alpha + beta tau + gamma tau^2 / 2 inside one
-  // cubic, gamma = (beta_{i+1} - beta_i) / ds, vertex at tau = -beta / gamma), the bound from that peak, on both
-  // ends of the interval: x(s) is linear in s, so the peak is then covered. Elsewhere |q'_j| is monotone on the
-  // interval and the end bounds leave only the curvature of v^2 / q'^2 (O(ds^2), measured in docs/trajectory.md).
+  // Velocity bound at each gridpoint: x_i <= min_j v_j^2 / q'_j(s_i)^2 = 1 / max_j (q'_j / v_j)^2. With
+  // GridMode::kKnots also, for each adjacent interval where |q'_j| peaks strictly inside (q'/a = alpha + beta tau +
+  // gamma tau^2 / 2 inside one cubic, gamma = (beta_{i+1} - beta_i) / ds, vertex at tau = -beta / gamma), the bound
+  // from that peak, on both ends of the interval: x(s) is linear in s, so the peak is then covered. Elsewhere |q'_j|
+  // is monotone on the interval and the end bounds leave only the curvature of v^2 / q'^2 (O(ds^2), measured in
+  // docs/trajectory.md).
   {
-    const bool peaks = settings_.grid == GridMode::kKnots;
-    double va2[kMaxDof];  // v_j^2 / a_j^2: converts (q'/a)^2 into a bound on x
-    for (int j = 0; j < n; ++j) va2[j] = v2[j] * inv_a[j] * inv_a[j];
+    auto bound = [x_cap](double worst) { return worst * x_cap > 1.0 ? 1.0 / worst : x_cap; };
     double prev = x_cap;  // peak bound of interval i - 1
     for (std::size_t i = 0; i < N; ++i) {
-      const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
-      double xv = x_cap;
-      for (int j = 0; j < n; ++j) {
-        const double d2 = al[j] * al[j];
-        if (d2 * xv > va2[j]) xv = va2[j] / d2;
+      const double* al = ws.alpha_.data() + i * kLanes;
+      V2 worst = splat(0.0);
+      for (int k = 0; k < pairs; ++k) {
+        const V2 a = load2(al + 2 * k);
+        worst = vmax(worst, a * a * load2(inv_va2 + 2 * k));
       }
+      const double xv = bound(hmax(worst));
       double w = x_cap;  // peak bound of interval i
       ws.xm_[i] = x_cap;
-      if (peaks && i + 1 < N) {
+      if (mid && i + 1 < N) {
         const double ds = ws.s_[i + 1] - ws.s_[i];
-        const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
-        const double* al1 = al + n;
-        const double* be1 = be + n;
-        const double h = 0.5 * ds;
-        for (int j = 0; j < n; ++j) {
-          // gamma * ds = be1 - be: no division on the common path (divisions dominate this loop otherwise).
-          const double gds = be1[j] - be[j];
-          const double dm = al[j] + h * (be[j] + 0.25 * gds);  // q'/a at the midpoint
-          const double dm2 = dm * dm;
-          if (dm2 * ws.xm_[i] > va2[j]) ws.xm_[i] = va2[j] / dm2;
-          // Vertex tau = -be ds / gds strictly inside (0, ds): be, gds of opposite signs and |be| < |gds|.
-          if (!(be[j] * gds < 0.0 && std::abs(be[j]) < std::abs(gds))) continue;
-          const double tau = -be[j] * ds / gds;
-          const double m = std::abs(al[j] + 0.5 * be[j] * tau);  // |alpha - beta^2 / (2 gamma)|
-          if (m <= std::max(std::abs(al[j]), std::abs(al1[j]))) continue;
-          const double m2 = m * m;
-          if (m2 * w > va2[j]) w = va2[j] / m2;
+        const double* be = ws.beta_.data() + i * kLanes;
+        const double* al1 = al + kLanes;
+        const double* be1 = be + kLanes;
+        const V2 h = splat(0.5 * ds);
+        V2 worst_mid = splat(0.0);
+        V2 worst_peak = splat(0.0);
+        for (int k = 0; k < pairs; ++k) {
+          const V2 a = load2(al + 2 * k);
+          const V2 b = load2(be + 2 * k);
+          const V2 gds = load2(be1 + 2 * k) - b;  // gamma * ds
+          const V2 dm = a + h * (b + 0.25 * gds);  // q'/a at the midpoint
+          const V2 iv = load2(inv_va2 + 2 * k);
+          worst_mid = vmax(worst_mid, dm * dm * iv);
+          // Vertex tau = -b ds / gds strictly inside (0, ds): b, gds of opposite signs and |b| < |gds|.
+          const M2 inside = (b * gds < 0.0) & (vabs(b) < vabs(gds));
+          if (!anyLane(inside)) continue;
+          const V2 tau = -b * splat(ds) / (inside ? gds : splat(1.0));
+          const V2 m = vabs(a + 0.5 * b * tau);  // |alpha - beta^2 / (2 gamma)|
+          const M2 peak = inside & (m > vmax(vabs(a), vabs(load2(al1 + 2 * k))));
+          worst_peak = vmax(worst_peak, peak ? m * m * iv : splat(0.0));
         }
+        ws.xm_[i] = bound(hmax(worst_mid));
+        w = bound(hmax(worst_peak));
       }
       ws.xv_[i] = std::min({xv, prev, w});
       prev = w;
@@ -271,99 +337,281 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   }
 
   // ---- pass 2 (backward): controllable sets K_i = [0, hi_i]. ----
-  constexpr double kInteriorReach = 0.05;
   // The origin (x = 0, u = 0) satisfies every stage row (no constant terms), so 0 is in every K_i and only the
-  // upper end needs an LP: hi_i = max x over the stage rows with x + 2 Delta u in K_{i+1}.
+  // upper end needs an LP: hi_i = max x over the stage rows with x + 2 Delta u in K_{i+1}. Rows in canonical order:
+  // 0 = K_{i+1} row, then the acceleration at s_i (n rows), at s_{i+1} (n rows, kInterpolation), last the midpoint
+  // velocity (kKnots): x_i + ds u <= xm_i (x(s) is the chord of the bound v^2 / q'^2 between the ends, which can
+  // exceed it where that bound is convex).
+  //
+  // Each stage solves its LP by Seidel's incremental argument with the rows taken in the order they are found
+  // violated (instead of one fixed order): (u, x) is always the optimum of the box and the rows inserted so far;
+  // a row violated there moves the optimum onto its line (a 1-D LP over the inserted rows and the box, a handful),
+  // and when no row is violated (one vectorized pass over all of them) it is the optimum of the whole stage. The
+  // rows active at the previous stage go in first (warm start); a stage then takes one to three passes. The same
+  // tolerances as solveLp2; if the insertions ever exceed the row count, the stage falls back to solveLp2.
+  constexpr double kInteriorReach = 0.05;
   ws.hi_[N - 1] = 0.0;  // end at rest
-  // With GridMode::kKnots one more row: the velocity at the interval's midpoint, x_i + ds u <= xm_i (x(s) is the
-  // chord of the bound v^2 / q'^2 between the ends, which can exceed it where that bound is convex).
-  const bool mid = settings_.grid == GridMode::kKnots;
-  const int rows = (interp ? 2 * n + 1 : n + 1) + (mid ? 1 : 0);
-  double* rp = ws.rp_.data();
-  double* rq = ws.rq_.data();
-  double* rlo = ws.rlo_.data();
-  double* rhi = ws.rhi_.data();
-  int* rid = ws.rid_.data();
+  const int accel0 = 1;      // first acceleration row at s_i
+  const int accel1 = 1 + n;  // first acceleration row at s_{i+1} (kInterpolation)
+  const int mid_row = 1 + (interp ? 2 * n : n);
+  const int rows = mid_row + (mid ? 1 : 0);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
   int warm0 = 0;  // canonical ids of the rows active at the previous stage (warm start)
   int warm1 = -1;
+  int side0 = 0;  // the side each of them was at (+1 upper, -1 lower, 0 unknown)
+  int side1 = 0;
   for (std::size_t i = N - 1; i-- > 0;) {
     const double two_delta = 2.0 * (ws.s_[i + 1] - ws.s_[i]);
-    const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
-    const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
-    // canonical order: 0 = K_{i+1} row, 1..n = acceleration at s_i, n+1..2n = acceleration at s_{i+1}, last =
-    // midpoint velocity (kKnots)
-    rp[0] = two_delta;
-    rq[0] = 1.0;
+    const double* al = ws.alpha_.data() + i * kLanes;
+    const double* be = ws.beta_.data() + i * kLanes;
+    const double* al1 = al + kLanes;
+    const double* be1 = be + kLanes;
     // hi_i is the largest x_i from which K_{i+1} is reachable; from it only K_{i+1}'s lower end may be. With
     // that end at 0 the greedy forward pass could arrive at rest at an interior gridpoint, and an interval with
     // x = 0 at both ends has no finite time (2 ds / (sdot_i + sdot_i+1)). So hi_i asks for at least
     // kInteriorReach * hi_{i+1} at an interior gridpoint (relaxed to 0 where even x_i = 0 cannot reach it).
-    const double reach_lo = i + 2 < N ? kInteriorReach * ws.hi_[i + 1] : 0.0;
-    rlo[0] = reach_lo;
-    rhi[0] = ws.hi_[i + 1];
-    for (int j = 0; j < n; ++j) {
-      rp[1 + j] = al[j];
-      rq[1 + j] = be[j];
-      rlo[1 + j] = -1.0;
-      rhi[1 + j] = 1.0;
-    }
-    if (interp) {
-      const double* al1 = al + n;
-      const double* be1 = be + n;
-      for (int j = 0; j < n; ++j) {
-        rp[1 + n + j] = al1[j] + two_delta * be1[j];
-        rq[1 + n + j] = be1[j];
-        rlo[1 + n + j] = -1.0;
-        rhi[1 + n + j] = 1.0;
+    const double reach_full = i + 2 < N ? kInteriorReach * ws.hi_[i + 1] : 0.0;
+    double reach_lo = reach_full;
+    const double hi1 = ws.hi_[i + 1];
+    const double x_hi = ws.xv_[i];
+    const double xm = ws.xm_[i];
+    auto row = [&](int id) -> LpRow {
+      if (id == 0) return {two_delta, 1.0, reach_lo, hi1};
+      if (id < accel1) return {al[id - accel0], be[id - accel0], -1.0, 1.0};
+      if (id < mid_row) {
+        const int j = id - accel1;
+        return {al1[j] + two_delta * be1[j], be1[j], -1.0, 1.0};
       }
-    }
-    if (mid) {
-      rp[rows - 1] = 0.5 * two_delta;
-      rq[rows - 1] = 1.0;
-      rlo[rows - 1] = -std::numeric_limits<double>::infinity();
-      rhi[rows - 1] = ws.xm_[i];
-    }
-    for (int r = 0; r < rows; ++r) rid[r] = r;
-    // Move the previously active rows to the front (positions 0 and 1).
-    auto swapRows = [&](int a, int b) {
-      std::swap(rp[a], rp[b]);
-      std::swap(rq[a], rq[b]);
-      std::swap(rlo[a], rlo[b]);
-      std::swap(rhi[a], rhi[b]);
-      std::swap(rid[a], rid[b]);
+      return {0.5 * two_delta, 1.0, -kInf, xm};
     };
-    if (warm0 > 0 && warm0 < rows) swapRows(0, warm0);
-    if (warm1 >= 0 && warm1 < rows && warm1 != warm0) {
-      const int pos = warm1 == 0 ? warm0 : warm1;
-      if (pos != 1 && pos > 0) swapRows(1, pos);
-    }
 
-    Lp2Problem lp;
-    lp.c_u = 0.0;
-    lp.c_x = 1.0;
-    lp.u_lo = -u_cap;
-    lp.u_hi = u_cap;
-    lp.x_lo = 0.0;
-    lp.x_hi = ws.xv_[i];
-    lp.p = rp;
-    lp.q = rq;
-    lp.lo = rlo;
-    lp.hi = rhi;
-    lp.count = rows;
-    Lp2Result sol = solveLp2(lp);
-    if (sol.status != Lp2Status::kOptimal && reach_lo > 0.0) {
-      for (int r = 0; r < rows; ++r)
-        if (rid[r] == 0) rlo[r] = 0.0;
-      sol = solveLp2(lp);
+    double u = 0.0;  // the box optimum (c_u = 0: u = 0, inside the box)
+    double x = x_hi;
+    int inserted[kMaxInsertions];
+    int count = 0;
+    int act0 = -1;
+    int act1 = -1;
+    // Moves (u, x) onto row h's line p u + q x = target: the optimum of the inserted rows, h and the box (the
+    // 1-D LP of solveLp2 over them). False if that is empty (then so is the stage).
+    auto insert = [&](int h, double target) {
+      const LpRow r = row(h);
+      const double nn = r.p * r.p + r.q * r.q;
+      if (nn <= trajectory_tol::kLpTinyNormal || !std::isfinite(target)) return false;
+      const double inv_norm = 1.0 / std::sqrt(nn);
+      const double u0 = r.p * target / nn;
+      const double x0 = r.q * target / nn;
+      const double du = -r.q * inv_norm;
+      const double dx = r.p * inv_norm;
+      double t_lo = -kInf;
+      double t_hi = kInf;
+      int lo_row = -1;
+      int hi_row = -1;
+      bool ok = clipInterval(du, u0, -u_cap, u_cap, -1, t_lo, t_hi, lo_row, hi_row) &&
+                clipInterval(dx, x0, 0.0, x_hi, -1, t_lo, t_hi, lo_row, hi_row);
+      for (int k = 0; ok && k < count; ++k) {
+        const LpRow o = row(inserted[k]);
+        ok = clipInterval(o.p * du + o.q * dx, o.p * u0 + o.q * x0, o.lo, o.hi, inserted[k], t_lo, t_hi, lo_row,
+                          hi_row);
+      }
+      const double slack = trajectory_tol::kLpFeasibility * (1.0 + std::abs(t_lo) + std::abs(t_hi));
+      if (!ok || !(t_lo <= t_hi + slack)) return false;
+      double t;
+      if (t_lo > t_hi) {  // within slack: a single (numerically fuzzy) point
+        t = 0.5 * (t_lo + t_hi);
+        act1 = hi_row;
+      } else if (dx > 0.0) {
+        t = t_hi;
+        act1 = hi_row;
+      } else if (dx < 0.0) {
+        t = t_lo;
+        act1 = lo_row;
+      } else {
+        t = std::isfinite(t_lo) && std::isfinite(t_hi) ? 0.5 * (t_lo + t_hi) : std::clamp(0.0, t_lo, t_hi);
+        act1 = -1;
+      }
+      u = u0 + t * du;
+      x = x0 + t * dx;
+      act0 = h;
+      inserted[count++] = h;
+      return true;
+    };
+    // The bound row h violates at (u, x), or NaN if none (the LP's tolerance).
+    auto violatedBound = [&](int h) {
+      const LpRow r = row(h);
+      const double v = r.p * u + r.q * x;
+      if (v > r.hi + lpTol(r.hi)) return r.hi;
+      if (v < r.lo - lpTol(r.lo)) return r.lo;
+      return std::numeric_limits<double>::quiet_NaN();
+    };
+    // One pass over every row at (u, x): the most violated acceleration row, else the K_{i+1} or midpoint row;
+    // false if none is violated.
+    alignas(16) double mag[2 * kLanes];
+    auto findViolated = [&](int& h, double& target) {
+      const V2 uu = splat(u);
+      const V2 xx = splat(x);
+      const V2 td = splat(two_delta);
+      V2 worst = splat(0.0);
+      for (int k = 0; k < pairs; ++k) {
+        const V2 m0 = vabs(load2(al + 2 * k) * uu + load2(be + 2 * k) * xx);
+        std::memcpy(mag + 2 * k, &m0, sizeof m0);
+        worst = vmax(worst, m0);
+        if (interp) {
+          const V2 q1 = load2(be1 + 2 * k);
+          const V2 m1 = vabs((load2(al1 + 2 * k) + td * q1) * uu + q1 * xx);
+          std::memcpy(mag + kLanes + 2 * k, &m1, sizeof m1);
+          worst = vmax(worst, m1);
+        }
+      }
+      const double m = hmax(worst);
+      if (m > 1.0 + lpTol(1.0)) {
+        h = -1;
+        for (int j = 0; j < n; ++j) {
+          if (mag[j] == m) {
+            h = accel0 + j;
+            break;
+          }
+          if (interp && mag[kLanes + j] == m) {
+            h = accel1 + j;
+            break;
+          }
+        }
+        if (h < 0) return true;  // (cannot happen: m is one of the lanes) the general solver decides
+        const LpRow r = row(h);
+        target = r.p * u + r.q * x > 0.0 ? 1.0 : -1.0;
+        return true;
+      }
+      for (const int id : {0, mid_row}) {
+        if (id == mid_row && !mid) continue;
+        target = violatedBound(id);
+        if (!std::isnan(target)) {
+          h = id;
+          return true;
+        }
+      }
+      return false;
+    };
+    auto solveStage = [&]() {
+      u = 0.0;
+      x = x_hi;
+      count = 0;
+      act0 = act1 = -1;
+      // The previous stage's vertex: if this stage's two rows meet inside the box with the objective's gradient
+      // in the cone of their outward normals (KKT, sign tests only), the vertex is the optimum of those two rows
+      // and the box, which is all the incremental argument needs to start from.
+      if (warm0 >= 0 && warm1 >= 0 && warm1 != warm0 && warm1 < rows && warm0 < rows && side0 != 0 && side1 != 0) {
+        const LpRow a = row(warm0);
+        const LpRow b = row(warm1);
+        const double ta = side0 > 0 ? a.hi : a.lo;
+        const double tb = side1 > 0 ? b.hi : b.lo;
+        const double det = a.p * b.q - b.p * a.q;
+        // (0, 1) = la sa (pa, qa) + lb sb (pb, qb): la = -sb pb / d, lb = sa pa / d, d = sa sb det.
+        const double d = side0 == side1 ? det : -det;
+        const double la = -(side1 > 0 ? b.p : -b.p) * d;  // same sign as the multiplier
+        const double lb = (side0 > 0 ? a.p : -a.p) * d;
+        if (std::isfinite(ta) && std::isfinite(tb) && la >= 0.0 && lb >= 0.0 &&
+            std::abs(det) > 1e-12 * (std::abs(a.p * b.q) + std::abs(b.p * a.q))) {
+          const double vu = (ta * b.q - tb * a.q) / det;
+          const double vx = (a.p * tb - b.p * ta) / det;
+          if (vx >= 0.0 && vx <= x_hi && std::abs(vu) <= u_cap) {
+            u = vu;
+            x = vx;
+            inserted[0] = warm0;
+            inserted[1] = warm1;
+            count = 2;
+            act0 = warm0;
+            act1 = warm1;
+          }
+        }
+      }
+      for (const int w : {warm0, warm1}) {
+        if (count > 0 || w < 0 || w >= rows) continue;
+        const double target = violatedBound(w);
+        if (!std::isnan(target) && !insert(w, target)) return 0;
+      }
+      int h = -1;
+      double target = 0.0;
+      while (findViolated(h, target)) {
+        if (h < 0 || count == kMaxInsertions) return -1;
+        if (!insert(h, target)) return 0;
+      }
+      return 1;
+    };
+    // 1: optimal, 0: infeasible, -1: too many insertions (numerical trouble; the general solver decides).
+    int outcome = solveStage();
+    if (outcome == 0 && reach_lo > 0.0) {
+      reach_lo = 0.0;
+      outcome = solveStage();
     }
-    if (sol.status != Lp2Status::kOptimal) {
+    if (outcome < 0) {
+      // The general solver on all rows in canonical order, the previously active rows moved to the front.
+      double* rp = ws.rp_.data();
+      double* rq = ws.rq_.data();
+      double* rlo = ws.rlo_.data();
+      double* rhi = ws.rhi_.data();
+      int* rid = ws.rid_.data();
+      for (int r = 0; r < rows; ++r) {
+        const LpRow lr = row(r);
+        rp[r] = lr.p;
+        rq[r] = lr.q;
+        rlo[r] = lr.lo;
+        rhi[r] = lr.hi;
+        rid[r] = r;
+      }
+      auto swapRows = [&](int a, int b) {
+        std::swap(rp[a], rp[b]);
+        std::swap(rq[a], rq[b]);
+        std::swap(rlo[a], rlo[b]);
+        std::swap(rhi[a], rhi[b]);
+        std::swap(rid[a], rid[b]);
+      };
+      if (warm0 > 0 && warm0 < rows) swapRows(0, warm0);
+      if (warm1 >= 0 && warm1 < rows && warm1 != warm0) {
+        const int pos = warm1 == 0 ? warm0 : warm1;
+        if (pos != 1 && pos > 0) swapRows(1, pos);
+      }
+      Lp2Problem lp;
+      lp.c_u = 0.0;
+      lp.c_x = 1.0;
+      lp.u_lo = -u_cap;
+      lp.u_hi = u_cap;
+      lp.x_lo = 0.0;
+      lp.x_hi = x_hi;
+      lp.p = rp;
+      lp.q = rq;
+      lp.lo = rlo;
+      lp.hi = rhi;
+      lp.count = rows;
+      Lp2Result sol = solveLp2(lp);
+      if (sol.status != Lp2Status::kOptimal && reach_lo > 0.0) {
+        for (int r = 0; r < rows; ++r)
+          if (rid[r] == 0) rlo[r] = 0.0;
+        sol = solveLp2(lp);
+      }
+      if (sol.status != Lp2Status::kOptimal) {
+        res.status = ToppraStatus::kInfeasibleAtStage;
+        res.stage = static_cast<int>(i);
+        return res;
+      }
+      x = sol.x;
+      act0 = sol.active[0] >= 0 ? rid[sol.active[0]] : -1;
+      act1 = sol.active[1] >= 0 ? rid[sol.active[1]] : -1;
+    } else if (outcome == 0) {
       res.status = ToppraStatus::kInfeasibleAtStage;
       res.stage = static_cast<int>(i);
       return res;
     }
-    ws.hi_[i] = std::clamp(sol.x, 0.0, ws.xv_[i]);
-    warm0 = sol.active[0] >= 0 ? rid[sol.active[0]] : 0;
-    warm1 = sol.active[1] >= 0 ? rid[sol.active[1]] : -1;
+    ws.hi_[i] = std::clamp(x, 0.0, x_hi);
+    warm0 = act0 >= 0 ? act0 : 0;
+    warm1 = act1;
+    // The side each active row is at (+1 upper, -1 lower), for the next stage's vertex; 0 if unknown.
+    auto sideOf = [&](int id) {
+      if (id < 0 || id >= rows) return 0;
+      const LpRow r = row(id);
+      const double v = r.p * u + r.q * x;
+      return std::abs(v - r.hi) <= std::abs(v - r.lo) ? 1 : -1;
+    };
+    side0 = outcome < 0 || reach_lo != reach_full ? 0 : sideOf(act0);
+    side1 = outcome < 0 || reach_lo != reach_full ? 0 : sideOf(act1);
   }
 
   // ---- pass 3 (forward, greedy): largest u_i keeping x_{i+1} in K_{i+1} and the stage rows satisfied ----
@@ -371,35 +619,64 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   for (std::size_t i = 0; i + 1 < N; ++i) {
     const double x = ws.x_[i];
     const double two_delta = 2.0 * (ws.s_[i + 1] - ws.s_[i]);
-    const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
-    const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
-    // 1-D Seidel step: start from the K_{i+1} bound and lower u only at violated rows (one division each),
-    // then verify the lower sides; a division per row is the cost this avoids.
+    const double* al = ws.alpha_.data() + i * kLanes;
+    const double* be = ws.beta_.data() + i * kLanes;
+    const double* al1 = al + kLanes;
+    const double* be1 = be + kLanes;
     const double k_lo = -x / two_delta;
     const double k_hi = (ws.hi_[i + 1] - x) / two_delta;
     double u = std::min(k_hi, u_cap);
     if (mid) u = std::min(u, (ws.xm_[i] - x) / (0.5 * two_delta));  // midpoint velocity row
-    const int stage_rows = interp ? 2 * n : n;
-    auto rowP = [&](int r) { return r < n ? al[r] : al[r] + two_delta * be[r]; };  // al[r] = al1[r - n]
-    auto rowQ = [&](int r) { return be[r]; };
-    for (int r = 0; r < stage_rows; ++r) {
-      const double p = rowP(r);
-      const double qx = rowQ(r) * x;
-      const double v = p * u + qx;
-      // u above this row's upper end in u: lower it onto that end. (u below the row's lower end cannot be
-      // repaired by lowering; the check below catches it.)
-      if (p > 0.0 && v > 1.0) {
-        u = (1.0 - qx) / p;
-      } else if (p < 0.0 && v < -1.0) {
-        u = (-1.0 - qx) / p;
+    // Each row's upper end in u is (sign(p) - q x) / p. A row whose value v at u is beyond that end (p > 0 and
+    // v > 1, or p < 0 and v < -1: p v > |p|) lowers u onto it; the result is the smallest such end (or u). Rows at
+    // s_{i+1}: p = alpha' + 2 Delta beta', q = beta'. (u below a row's lower end cannot be repaired by lowering;
+    // the check below catches it.)
+    const V2 xx = splat(x);
+    const V2 td = splat(two_delta);
+    const V2 one = splat(1.0);
+    V2 uu = splat(u);
+    M2 over = {0, 0};
+    V2 worst = splat(0.0);  // max |v| over the rows at u
+    for (int k = 0; k < pairs; ++k) {
+      const V2 p0 = load2(al + 2 * k);
+      const V2 v0 = p0 * uu + load2(be + 2 * k) * xx;
+      over |= p0 * v0 > vabs(p0);
+      worst = vmax(worst, vabs(v0));
+      if (interp) {
+        const V2 q1 = load2(be1 + 2 * k);
+        const V2 p1 = load2(al1 + 2 * k) + td * q1;
+        const V2 v1 = p1 * uu + q1 * xx;
+        over |= p1 * v1 > vabs(p1);
+        worst = vmax(worst, vabs(v1));
+      }
+    }
+    if (anyLane(over)) {
+      auto lower = [&](V2 p, V2 q, V2 cur) {
+        const M2 o = p * (p * uu + q * xx) > vabs(p);
+        const V2 e = ((p > 0.0) ? one : -one) - q * xx;
+        return vmin(cur, o ? e / (o ? p : one) : cur);
+      };
+      V2 lowest = uu;
+      for (int k = 0; k < pairs; ++k) {
+        lowest = lower(load2(al + 2 * k), load2(be + 2 * k), lowest);
+        if (interp) {
+          const V2 q1 = load2(be1 + 2 * k);
+          lowest = lower(load2(al1 + 2 * k) + td * q1, q1, lowest);
+        }
+      }
+      u = std::min(u, hmin(lowest));
+      uu = splat(u);
+      worst = splat(0.0);
+      for (int k = 0; k < pairs; ++k) {
+        worst = vmax(worst, vabs(load2(al + 2 * k) * uu + load2(be + 2 * k) * xx));
+        if (interp) {
+          const V2 q1 = load2(be1 + 2 * k);
+          worst = vmax(worst, vabs((load2(al1 + 2 * k) + td * q1) * uu + q1 * xx));
+        }
       }
     }
     // Lower sides: every row must admit u (up to rounding), and u >= k_lo keeps x_{i+1} >= 0.
-    double excess = std::max(0.0, k_lo - u) * two_delta;  // in x units
-    for (int r = 0; r < stage_rows; ++r) {
-      const double v = std::abs(rowP(r) * u + rowQ(r) * x);
-      excess = std::max(excess, v - 1.0);
-    }
+    const double excess = std::max(std::max(0.0, k_lo - u) * two_delta, hmax(worst) - 1.0);  // x / row units
     if (excess > trajectory_tol::kForwardSlack) {
       // Empty only by rounding in exact arithmetic (x_i is in K_i); beyond a small slack report the stage.
       res.status = ToppraStatus::kInfeasibleAtStage;
@@ -415,38 +692,57 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   // x(tau) = x_i + 2 u tau and gamma = (q''_{i+1} - q''_i) / ds, the normalized acceleration q'(s) u + q''(s) x(s)
   // is the quadratic
   //   c0 + c1 tau + c2 tau^2,  c0 = alpha u + beta x_i,  c1 = 3 beta u + gamma x_i,  c2 = 5/2 gamma u,
-  // whose maximum is at an end (within limits by construction) or at its vertex. Velocity^2 = q'(s)^2 x(s) is
-  // checked at tau = ds/4, ds/2, 3ds/4. A uniform time scaling by k (sdot / k, u / k^2) then brings the worst
-  // ratio back to 1: velocities scale by 1/k, accelerations by 1/k^2.
+  // whose maximum is at an end (within limits by construction) or at its vertex tau = -c1 / (2 c2). Velocity^2 =
+  // q'(s)^2 x(s) is checked at tau = ds/4, ds/2, 3ds/4. A uniform time scaling by k (sdot / k, u / k^2) then
+  // brings the worst ratio back to 1: velocities scale by 1/k, accelerations by 1/k^2.
   double worst_acc = 1.0;
   double worst_vel2 = 1.0;
   if (settings_.guard_between_gridpoints) {
-    double a2v[kMaxDof];  // (a_j / v_j)^2: converts (q'/a)^2 into (q'/v)^2
-    for (int j = 0; j < n; ++j) a2v[j] = 1.0 / (inv_a[j] * inv_a[j] * v2[j]);
+    V2 wa = splat(1.0);
+    V2 wv = splat(1.0);
     for (std::size_t i = 0; i + 1 < N; ++i) {
       const double ds = ws.s_[i + 1] - ws.s_[i];
       const double x = ws.x_[i];
       const double u = (ws.x_[i + 1] - x) / (2.0 * ds);
-      const double* al = ws.alpha_.data() + i * static_cast<std::size_t>(n);
-      const double* be = ws.beta_.data() + i * static_cast<std::size_t>(n);
-      const double* be1 = be + n;
-      for (int j = 0; j < n; ++j) {
-        const double gamma = (be1[j] - be[j]) / ds;
-        const double c1 = 3.0 * be[j] * u + gamma * x;
-        const double c2 = 2.5 * gamma * u;
-        const double c0 = al[j] * u + be[j] * x;
-        if (!interp) worst_acc = std::max(worst_acc, std::abs(c0 + ds * (c1 + ds * c2)));  // right end unchecked
-        if (c2 != 0.0) {
-          const double tau = -c1 / (2.0 * c2);
-          if (tau > 0.0 && tau < ds) worst_acc = std::max(worst_acc, std::abs(c0 + tau * (c1 + tau * c2)));
+      const double* al = ws.alpha_.data() + i * kLanes;
+      const double* be = ws.beta_.data() + i * kLanes;
+      const double* be1 = be + kLanes;
+      const V2 xx = splat(x);
+      const V2 uu = splat(u);
+      const V2 dd = splat(ds);
+      const V2 inv_ds = splat(1.0 / ds);
+      const V2 xmax = splat(std::max(x, ws.x_[i + 1]));
+      for (int k = 0; k < pairs; ++k) {
+        const V2 a = load2(al + 2 * k);
+        const V2 b = load2(be + 2 * k);
+        const V2 gamma = (load2(be1 + 2 * k) - b) * inv_ds;
+        const V2 c0 = a * uu + b * xx;
+        const V2 c1 = 3.0 * b * uu + gamma * xx;
+        const V2 c2 = 2.5 * gamma * uu;
+        if (!interp) wa = vmax(wa, vabs(c0 + dd * (c1 + dd * c2)));  // right end unchecked
+        // Vertex strictly inside (0, ds): c1, c2 of opposite signs and |c1| < 2 |c2| ds; its value c0 - c1^2 /
+        // (4 c2) can only raise the worst ratio if |4 c2 c0 - c1^2| > worst |4 c2| (tested without dividing).
+        const V2 c2x4 = 4.0 * c2;
+        const M2 inside = (c1 * c2 < 0.0) & (vabs(c1) < 2.0 * vabs(c2) * dd) &
+                          (vabs(c2x4 * c0 - c1 * c1) > wa * vabs(c2x4));
+        if (anyLane(inside)) {
+          const V2 tau = -c1 / (inside ? 2.0 * c2 : splat(1.0));
+          wa = vmax(wa, inside ? vabs(c0 + tau * (c1 + tau * c2)) : splat(0.0));
         }
+        // Velocity^2 at the three points can only raise the worst ratio if the bound |q'| <= |alpha| + ds |beta|
+        // + ds^2 |gamma| / 2 over the interval, times max(x_i, x_{i+1}), does.
+        const V2 iv = load2(inv_va2 + 2 * k);
+        const V2 qmax = vabs(a) + dd * (vabs(b) + 0.5 * dd * vabs(gamma));
+        if (!anyLane(qmax * qmax * iv * xmax > wv)) continue;
         for (const double f : {0.25, 0.5, 0.75}) {
-          const double tau = f * ds;
-          const double dq = al[j] + tau * (be[j] + 0.5 * gamma * tau);  // q'/a at s_i + tau
-          worst_vel2 = std::max(worst_vel2, dq * dq * a2v[j] * (x + 2.0 * u * tau));
+          const V2 tau = splat(f * ds);
+          const V2 dq = a + tau * (b + 0.5 * gamma * tau);  // q'/a at s_i + tau
+          wv = vmax(wv, dq * dq * iv * (xx + 2.0 * uu * tau));
         }
       }
     }
+    worst_acc = hmax(wa);
+    worst_vel2 = hmax(wv);
   }
   const double scale = std::max(std::sqrt(worst_vel2), std::sqrt(worst_acc));
   res.time_scale = scale;

@@ -126,7 +126,7 @@ class ToppraWorkspace {
   friend class Toppra;
   void resize(int gridpoints, int dof);
   int capacity_ = 0;
-  std::vector<double> alpha_, beta_;  // gridpoints x dof (row per gridpoint): q'/a and q''/a
+  std::vector<double> alpha_, beta_;  // gridpoints x kMaxDof (row per gridpoint, 0 past dof): q'/a, q''/a
   std::vector<double> s_, xv_, xm_, hi_, x_, u_, sdot_, t_;  // xm_: velocity bound at interval midpoints
   std::vector<double> rp_, rq_, rlo_, rhi_;  // LP rows of one stage (2 dof + 2 at most)
   std::vector<int> rid_;
