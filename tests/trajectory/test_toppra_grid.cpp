@@ -159,14 +159,59 @@ TEST_CASE("without the guard's slow-down the limits hold between gridpoints with
 
     const ToppraResult rg = Toppra(lim).retime(p, ws);
     REQUIRE(rg.status == ToppraStatus::kOk);
-    // The guard's acceleration is exact on the knot grid; its velocity check is sampled at 3 interior points,
-    // on top of the midpoint row, so a sliver of excess can remain at 20 samples per interval.
+    // The guard's acceleration and velocity maxima are exact on the knot grid (the vertex and the roots of each
+    // interval's acceleration quadratic).
     const auto [gv, ga] = denseRatios(p, rg, lim, 20);
     CHECK(ga <= 1.0 + 1e-9);
     CHECK(gv <= 1.0 + 1e-6);
     worst_guarded = std::max({worst_guarded, gv, ga});
   }
   WARN("worst dense-sampled limit ratio: unguarded (corner paths) " << worst_raw << ", guarded " << worst_guarded);
+}
+
+TEST_CASE("with the hull rows the acceleration holds between gridpoints without any slow-down, at little cost",
+          "[toppra][grid]") {
+  // Knot grid, guard off: every interval lies in one cubic, so the hull rows bound its whole acceleration
+  // quadratic; 50 samples per interval on sharp-corner and clustered paths (where the bulge without them reaches
+  // several times the limit), coarse and automatic grids. On average its duration is far closer to the plain
+  // rows' unguarded one (which exceeds the limits in between) than the guard's uniform slow-down of it.
+  ToppraWorkspace ws;
+  double worst_a = 0.0;
+  double sum_hull = 0.0;
+  double sum_guard = 0.0;
+  int cases = 0;
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    INFO("seed " << seed);
+    std::mt19937_64 rng(seed + 300);
+    const int n = 1 + static_cast<int>(rng() % 16);
+    PathSpline p;
+    const int count = 3 + static_cast<int>(rng() % 30);
+    REQUIRE(p.build(seed % 2 == 0 ? cornerWaypoints(rng, n, count) : clusteredWaypoints(rng, n, 20 * count)) ==
+            PathStatus::kOk);
+    const RetimingLimits lim = duet::test::randomLimits(rng, n);
+    for (const int b : {0, 100}) {
+      ToppraSettings st;
+      st.num_gridpoints = b;
+      st.guard_between_gridpoints = false;
+      const ToppraResult rh = Toppra(lim, st).retime(p, ws);
+      REQUIRE(rh.status == ToppraStatus::kOk);
+      const double t_hull = rh.duration;
+      const auto [hv, ha] = denseRatios(p, rh, lim, 50);
+      CHECK(ha <= 1.0 + 1e-9);
+      worst_a = std::max(worst_a, ha);
+      st.bound_acceleration_between_gridpoints = false;
+      const double t_plain = Toppra(lim, st).retime(p, ws).duration;
+      st.guard_between_gridpoints = true;
+      const double t_guard = Toppra(lim, st).retime(p, ws).duration;
+      sum_hull += t_hull / t_plain;
+      sum_guard += t_guard / t_plain;
+      ++cases;
+    }
+  }
+  CHECK(sum_hull / cases < 1.0 + 0.25 * (sum_guard / cases - 1.0));
+  WARN("hull rows: worst dense acceleration ratio " << worst_a << ", mean duration over the plain rows' "
+                                                    << sum_hull / cases << " (guard's uniform slow-down "
+                                                    << sum_guard / cases << ")");
 }
 
 TEST_CASE("the knot grid is not slower than the uniform grid on average", "[toppra][grid]") {

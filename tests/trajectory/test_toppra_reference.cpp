@@ -1,6 +1,6 @@
 // The retimer against its frozen pre-rewrite copy (toppra_reference.hpp) on the same grid: controllable sets,
 // velocity profile and duration agree within 1e-9 relative over many seeded random paths, dof, grids, grid modes,
-// discretizations and guard settings.
+// discretizations, guard and hull-row settings.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -61,12 +61,14 @@ TEST_CASE("the retimer matches the reference solver within 1e-9 on random paths 
     st.discretization = rng() % 4 == 0 ? Discretization::kCollocation : Discretization::kInterpolation;
     st.num_gridpoints = rng() % 3 == 0 ? 0 : 3 + static_cast<int>(rng() % 400);
     st.guard_between_gridpoints = rng() % 3 != 0;
+    st.bound_acceleration_between_gridpoints = rng() % 2 == 0;
     INFO("seed " << seed << ", dof " << n << ", grid " << to_string(st.grid) << ", B " << st.num_gridpoints << ", "
-                 << to_string(st.discretization) << ", guard " << st.guard_between_gridpoints);
+                 << to_string(st.discretization) << ", guard " << st.guard_between_gridpoints << ", hull "
+                 << st.bound_acceleration_between_gridpoints);
     const Toppra toppra(lim, st);
     ws.reserve(toppra.gridpointCount(p));
     const ToppraResult r = toppra.retime(p, ws);
-    const auto ref = duet::test::referenceRetime(p, lim, st, r.s, false);
+    const auto ref = duet::test::referenceRetime(p, lim, st, r.s, st.bound_acceleration_between_gridpoints);
     REQUIRE(ref.ok == (r.status == ToppraStatus::kOk));
     if (!ref.ok) continue;
     const double d = worstDifference(r, ref);

@@ -1,8 +1,9 @@
 #pragma once
 // A frozen, test-only copy of the retimer as it was before the hot-path rewrite (row arrays rebuilt per stage,
-// the general Seidel LP at every stage, scalar passes), on a given grid. The laws in test_toppra_reference.cpp
+// the general Seidel LP at every stage, scalar passes), on a given grid; since then the guard's velocity takes its
+// exact maximum inside an interval (at the roots of the acceleration quadratic) instead of three samples. The laws in test_toppra_reference.cpp
 // hold the library to it: same controllable sets, velocity profile and duration within 1e-9 relative.
-// `hull` adds the acceleration hull rows (ToppraSettings::bound_between_gridpoints) as plain LP rows.
+// `hull` adds the acceleration hull rows (ToppraSettings::bound_acceleration_between_gridpoints) as plain LP rows.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -23,6 +24,16 @@ struct ReferenceRetiming {
   double duration = 0.0;
   double time_scale = 1.0;
 };
+
+// The hull row of joint j on an interval of length ds, from the acceleration at s_i + tau, linear in (u, x):
+// (alpha + 3 beta tau + 5/2 gamma tau^2) u + (beta + gamma tau) x, gamma = (beta' - beta) / ds. The middle Bernstein
+// coefficient of that quadratic on [0, ds] is f(0) + f'(0) ds / 2.
+inline std::pair<double, double> hullRow(double alpha, double beta, double beta1, double ds) {
+  const double gamma = (beta1 - beta) / ds;
+  const double slope_p = 3.0 * beta;  // d/dtau of the u coefficient at 0
+  const double slope_q = gamma;
+  return {alpha + 0.5 * ds * slope_p, beta + 0.5 * ds * slope_q};
+}
 
 // Retimes `path` on the gridpoints `grid` (strictly increasing, first 0, last the length) with the settings'
 // grid mode (peaks and midpoint row with kKnots), discretization, scales and guard.
@@ -119,7 +130,10 @@ inline ReferenceRetiming referenceRetime(const PathSpline& path, const RetimingL
     if (interp)
       for (int j = 0; j < n; ++j) add(al[n + j] + two_delta * be[n + j], be[n + j], -1.0, 1.0);
     if (hull)
-      for (int j = 0; j < n; ++j) add(al[j] + 0.75 * two_delta * be[j], 0.5 * (be[j] + be[n + j]), -1.0, 1.0);
+      for (int j = 0; j < n; ++j) {
+        const auto [p, q] = hullRow(al[j], be[j], be[n + j], 0.5 * two_delta);
+        add(p, q, -1.0, 1.0);
+      }
     if (mid) add(0.5 * two_delta, 1.0, -std::numeric_limits<double>::infinity(), xm[i]);
     for (int k = 0; k < rows; ++k) rid[k] = k;
     auto swapRows = [&](int a, int b) {
@@ -169,7 +183,7 @@ inline ReferenceRetiming referenceRetime(const PathSpline& path, const RetimingL
     if (interp)
       for (int j = 0; j < n; ++j) pq.emplace_back(al[n + j] + two_delta * be[n + j], be[n + j]);
     if (hull)
-      for (int j = 0; j < n; ++j) pq.emplace_back(al[j] + 0.75 * two_delta * be[j], 0.5 * (be[j] + be[n + j]));
+      for (int j = 0; j < n; ++j) pq.push_back(hullRow(al[j], be[j], be[n + j], 0.5 * two_delta));
     for (const auto& [p, q] : pq) {
       const double qx = q * xi;
       const double v = p * u + qx;
@@ -203,8 +217,19 @@ inline ReferenceRetiming referenceRetime(const PathSpline& path, const RetimingL
           const double tau = -c1 / (2.0 * c2);
           if (tau > 0.0 && tau < ds) worst_acc = std::max(worst_acc, std::abs(c0 + tau * (c1 + tau * c2)));
         }
-        for (const double f : {0.25, 0.5, 0.75}) {
-          const double tau = f * ds;
+        // Velocity^2 peaks inside only where the acceleration c0 + c1 tau + c2 tau^2 vanishes.
+        std::vector<double> roots;
+        if (c2 != 0.0) {
+          const double disc = c1 * c1 - 4.0 * c2 * c0;
+          if (disc >= 0.0) {
+            roots.push_back((-c1 + std::sqrt(disc)) / (2.0 * c2));
+            roots.push_back((-c1 - std::sqrt(disc)) / (2.0 * c2));
+          }
+        } else if (c1 != 0.0) {
+          roots.push_back(-c0 / c1);
+        }
+        for (const double tau : roots) {
+          if (!(tau > 0.0 && tau < ds)) continue;
           const double dq = al[j] + tau * (be[j] + 0.5 * gamma * tau);
           worst_vel2 = std::max(worst_vel2, dq * dq / (inv_a[j] * inv_a[j] * v2[j]) * (x[i] + 2.0 * u * tau));
         }

@@ -56,7 +56,7 @@ void ToppraWorkspace::reserve(int max_gridpoints) {
   const auto n = static_cast<std::size_t>(max_gridpoints);
   for (auto* v : {&alpha_, &beta_}) v->reserve(n * kMaxDof);
   for (auto* v : {&s_, &xv_, &xm_, &hi_, &x_, &u_, &sdot_, &t_}) v->reserve(n);
-  const auto rows = static_cast<std::size_t>(2 * kMaxDof + 2);
+  const auto rows = static_cast<std::size_t>(3 * kMaxDof + 2);
   for (auto* v : {&rp_, &rq_, &rlo_, &rhi_}) v->reserve(rows);
   rid_.reserve(rows);
   capacity_ = max_gridpoints;
@@ -68,7 +68,7 @@ void ToppraWorkspace::resize(int gridpoints, int dof) {
   alpha_.resize(n * static_cast<std::size_t>(kMaxDof));  // kMaxDof lanes per gridpoint, 0 past dof
   beta_.resize(n * static_cast<std::size_t>(kMaxDof));
   for (auto* v : {&s_, &xv_, &xm_, &hi_, &x_, &u_, &sdot_, &t_}) v->resize(n);
-  const auto rows = static_cast<std::size_t>(2 * dof + 2);
+  const auto rows = static_cast<std::size_t>(3 * dof + 2);
   for (auto* v : {&rp_, &rq_, &rlo_, &rhi_}) v->resize(rows);
   rid_.resize(rows);
 }
@@ -138,6 +138,26 @@ inline double hmax(V2 a) { return std::max(a[0], a[1]); }
 inline double hmin(V2 a) { return std::min(a[0], a[1]); }
 inline bool anyLane(M2 m) { return (m[0] | m[1]) != 0; }
 
+// Lanes 2k, 2k + 1 of one set of acceleration rows |p u + q x| <= 1 of the stage on [s_i, s_i + ds] (al, be: the
+// normalized q', q'' at s_i; the next gridpoint's row follows at + kLanes): set 0 at s_i (p = alpha, q = beta),
+// set 1 at s_{i+1} (p = alpha' + 2 ds beta', q = beta'), set 2 the hull row (the quadratic's middle Bernstein
+// coefficient: p = alpha + 3/2 ds beta, q = (beta + beta') / 2).
+inline void rowLanes(const double* al, const double* be, double two_delta, int set, int k, V2& p, V2& q) {
+  const double* a = al + 2 * k;
+  const double* b = be + 2 * k;
+  if (set == 0) {
+    p = load2(a);
+    q = load2(b);
+  } else if (set == 1) {
+    q = load2(b + kLanes);
+    p = load2(a + kLanes) + splat(two_delta) * q;
+  } else {
+    const V2 b0 = load2(b);
+    p = load2(a) + splat(0.75 * two_delta) * b0;
+    q = 0.5 * (b0 + load2(b + kLanes));
+  }
+}
+
 // One two-sided LP row lo <= p u + q x <= hi.
 struct LpRow {
   double p, q, lo, hi;
@@ -145,7 +165,7 @@ struct LpRow {
 // The LP's feasibility tolerance for a bound (solveLp2's rule).
 inline double lpTol(double bound) { return trajectory_tol::kLpFeasibility * (1.0 + std::abs(bound)); }
 // Rows a backward stage may insert before it hands over to solveLp2 (at most 2 kMaxDof + 2 rows exist).
-constexpr int kMaxInsertions = 2 * kMaxDof + 2;
+constexpr int kMaxInsertions = 3 * kMaxDof + 2;
 
 /// Intersects [t_lo, t_hi] with {t : lo <= a t + b <= hi} (solveLp2's rule); false if the row alone is
 /// infeasible (a == 0 and b outside [lo, hi]). Updates which row bounds each side.
@@ -252,6 +272,9 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   }
   const double u_cap = 2.0 * x_cap / min_ds;  // |u| beyond this would leave [0, x_cap] within one interval
   const bool interp = settings_.discretization == Discretization::kInterpolation;
+  // The acceleration's hull rows inside every interval (ToppraSettings::bound_acceleration_between_gridpoints).
+  const bool hull = interp && settings_.bound_acceleration_between_gridpoints;
+  const int row_sets = 1 + (interp ? 1 : 0) + (hull ? 1 : 0);  // acceleration rows: at s_i, at s_{i+1}, hull
   // With GridMode::kKnots: the velocity peaks inside intervals and the midpoint velocity row (below).
   const bool mid = settings_.grid == GridMode::kKnots;
   const int pairs = (n + 1) / 2;  // lane pairs holding the joints (the rest of a row's kMaxDof lanes are 0)
@@ -353,7 +376,8 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   ws.hi_[N - 1] = 0.0;  // end at rest
   const int accel0 = 1;      // first acceleration row at s_i
   const int accel1 = 1 + n;  // first acceleration row at s_{i+1} (kInterpolation)
-  const int mid_row = 1 + (interp ? 2 * n : n);
+  const int hull0 = 1 + (interp ? 2 * n : n);  // first hull row (middle Bernstein coefficient), if hull
+  const int mid_row = 1 + row_sets * n;
   const int rows = mid_row + (mid ? 1 : 0);
   constexpr double kInf = std::numeric_limits<double>::infinity();
   int warm0 = 0;  // canonical ids of the rows active at the previous stage (warm start)
@@ -378,9 +402,13 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     auto row = [&](int id) -> LpRow {
       if (id == 0) return {two_delta, 1.0, reach_lo, hi1};
       if (id < accel1) return {al[id - accel0], be[id - accel0], -1.0, 1.0};
-      if (id < mid_row) {
+      if (id < hull0) {
         const int j = id - accel1;
         return {al1[j] + two_delta * be1[j], be1[j], -1.0, 1.0};
+      }
+      if (id < mid_row) {
+        const int j = id - hull0;
+        return {al[j] + 0.75 * two_delta * be[j], 0.5 * (be[j] + be1[j]), -1.0, 1.0};
       }
       return {0.5 * two_delta, 1.0, -kInf, xm};
     };
@@ -445,34 +473,30 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     };
     // One pass over every row at (u, x): the most violated acceleration row, else the K_{i+1} or midpoint row;
     // false if none is violated.
-    alignas(16) double mag[2 * kLanes];
+    alignas(16) double mag[3 * kLanes];
     auto findViolated = [&](int& h, double& target) {
       const V2 uu = splat(u);
       const V2 xx = splat(x);
-      const V2 td = splat(two_delta);
       V2 worst = splat(0.0);
-      for (int k = 0; k < pairs; ++k) {
-        const V2 m0 = vabs(load2(al + 2 * k) * uu + load2(be + 2 * k) * xx);
-        std::memcpy(mag + 2 * k, &m0, sizeof m0);
-        worst = vmax(worst, m0);
-        if (interp) {
-          const V2 q1 = load2(be1 + 2 * k);
-          const V2 m1 = vabs((load2(al1 + 2 * k) + td * q1) * uu + q1 * xx);
-          std::memcpy(mag + kLanes + 2 * k, &m1, sizeof m1);
-          worst = vmax(worst, m1);
+      for (int set = 0; set < row_sets; ++set) {
+        for (int k = 0; k < pairs; ++k) {
+          V2 lp;
+          V2 lq;
+          rowLanes(al, be, two_delta, set, k, lp, lq);
+          const V2 m0 = vabs(lp * uu + lq * xx);
+          std::memcpy(mag + set * kLanes + 2 * k, &m0, sizeof m0);
+          worst = vmax(worst, m0);
         }
       }
       const double m = hmax(worst);
       if (m > 1.0 + lpTol(1.0)) {
         h = -1;
-        for (int j = 0; j < n; ++j) {
-          if (mag[j] == m) {
-            h = accel0 + j;
-            break;
-          }
-          if (interp && mag[kLanes + j] == m) {
-            h = accel1 + j;
-            break;
+        for (int set = 0; set < row_sets && h < 0; ++set) {
+          for (int j = 0; j < n; ++j) {
+            if (mag[set * kLanes + j] == m) {
+              h = accel0 + set * n + j;
+              break;
+            }
           }
         }
         if (h < 0) return true;  // (cannot happen: m is one of the lanes) the general solver decides
@@ -621,8 +645,6 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     const double two_delta = 2.0 * (ws.s_[i + 1] - ws.s_[i]);
     const double* al = ws.alpha_.data() + i * kLanes;
     const double* be = ws.beta_.data() + i * kLanes;
-    const double* al1 = al + kLanes;
-    const double* be1 = be + kLanes;
     const double k_lo = -x / two_delta;
     const double k_hi = (ws.hi_[i + 1] - x) / two_delta;
     double u = std::min(k_hi, u_cap);
@@ -632,46 +654,41 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     // s_{i+1}: p = alpha' + 2 Delta beta', q = beta'. (u below a row's lower end cannot be repaired by lowering;
     // the check below catches it.)
     const V2 xx = splat(x);
-    const V2 td = splat(two_delta);
     const V2 one = splat(1.0);
     V2 uu = splat(u);
     M2 over = {0, 0};
     V2 worst = splat(0.0);  // max |v| over the rows at u
-    for (int k = 0; k < pairs; ++k) {
-      const V2 p0 = load2(al + 2 * k);
-      const V2 v0 = p0 * uu + load2(be + 2 * k) * xx;
-      over |= p0 * v0 > vabs(p0);
-      worst = vmax(worst, vabs(v0));
-      if (interp) {
-        const V2 q1 = load2(be1 + 2 * k);
-        const V2 p1 = load2(al1 + 2 * k) + td * q1;
-        const V2 v1 = p1 * uu + q1 * xx;
-        over |= p1 * v1 > vabs(p1);
-        worst = vmax(worst, vabs(v1));
+    for (int set = 0; set < row_sets; ++set) {
+      for (int k = 0; k < pairs; ++k) {
+        V2 lp;
+        V2 lq;
+        rowLanes(al, be, two_delta, set, k, lp, lq);
+        const V2 v = lp * uu + lq * xx;
+        over |= lp * v > vabs(lp);
+        worst = vmax(worst, vabs(v));
       }
     }
     if (anyLane(over)) {
-      auto lower = [&](V2 p, V2 q, V2 cur) {
-        const M2 o = p * (p * uu + q * xx) > vabs(p);
-        const V2 e = ((p > 0.0) ? one : -one) - q * xx;
-        return vmin(cur, o ? e / (o ? p : one) : cur);
-      };
       V2 lowest = uu;
-      for (int k = 0; k < pairs; ++k) {
-        lowest = lower(load2(al + 2 * k), load2(be + 2 * k), lowest);
-        if (interp) {
-          const V2 q1 = load2(be1 + 2 * k);
-          lowest = lower(load2(al1 + 2 * k) + td * q1, q1, lowest);
+      for (int set = 0; set < row_sets; ++set) {
+        for (int k = 0; k < pairs; ++k) {
+          V2 lp;
+          V2 lq;
+          rowLanes(al, be, two_delta, set, k, lp, lq);
+          const M2 o = lp * (lp * uu + lq * xx) > vabs(lp);
+          const V2 e = ((lp > 0.0) ? one : -one) - lq * xx;
+          lowest = vmin(lowest, o ? e / (o ? lp : one) : lowest);
         }
       }
       u = std::min(u, hmin(lowest));
       uu = splat(u);
       worst = splat(0.0);
-      for (int k = 0; k < pairs; ++k) {
-        worst = vmax(worst, vabs(load2(al + 2 * k) * uu + load2(be + 2 * k) * xx));
-        if (interp) {
-          const V2 q1 = load2(be1 + 2 * k);
-          worst = vmax(worst, vabs((load2(al1 + 2 * k) + td * q1) * uu + q1 * xx));
+      for (int set = 0; set < row_sets; ++set) {
+        for (int k = 0; k < pairs; ++k) {
+          V2 lp;
+          V2 lq;
+          rowLanes(al, be, two_delta, set, k, lp, lq);
+          worst = vmax(worst, vabs(lp * uu + lq * xx));
         }
       }
     }
@@ -693,8 +710,9 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   // is the quadratic
   //   c0 + c1 tau + c2 tau^2,  c0 = alpha u + beta x_i,  c1 = 3 beta u + gamma x_i,  c2 = 5/2 gamma u,
   // whose maximum is at an end (within limits by construction) or at its vertex tau = -c1 / (2 c2). Velocity^2 =
-  // q'(s)^2 x(s) is checked at tau = ds/4, ds/2, 3ds/4. A uniform time scaling by k (sdot / k, u / k^2) then
-  // brings the worst ratio back to 1: velocities scale by 1/k, accelerations by 1/k^2.
+  // q'(s)^2 x(s) peaks inside only at that quadratic's roots. Both are exact for an interval inside one cubic. A
+  // uniform time scaling by k (sdot / k, u / k^2) then brings the worst ratio back to 1: velocities scale by 1/k,
+  // accelerations by 1/k^2.
   double worst_acc = 1.0;
   double worst_vel2 = 1.0;
   if (settings_.guard_between_gridpoints) {
@@ -729,15 +747,25 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
           const V2 tau = -c1 / (inside ? 2.0 * c2 : splat(1.0));
           wa = vmax(wa, inside ? vabs(c0 + tau * (c1 + tau * c2)) : splat(0.0));
         }
-        // Velocity^2 at the three points can only raise the worst ratio if the bound |q'| <= |alpha| + ds |beta|
-        // + ds^2 |gamma| / 2 over the interval, times max(x_i, x_{i+1}), does.
+        // Velocity^2 q'(tau)^2 x(tau) has derivative 2 q' (q' u + q'' x(tau)): inside the interval it peaks only
+        // where the joint's acceleration quadratic c0 + c1 tau + c2 tau^2 is 0 (the ends are within the bound
+        // x_i <= xv_i by construction). Those roots are evaluated where the bound |q'| <= |alpha| + ds |beta| +
+        // ds^2 |gamma| / 2 over the interval, times max(x_i, x_{i+1}), could raise the worst ratio.
         const V2 iv = load2(inv_va2 + 2 * k);
         const V2 qmax = vabs(a) + dd * (vabs(b) + 0.5 * dd * vabs(gamma));
-        if (!anyLane(qmax * qmax * iv * xmax > wv)) continue;
-        for (const double f : {0.25, 0.5, 0.75}) {
-          const V2 tau = splat(f * ds);
-          const V2 dq = a + tau * (b + 0.5 * gamma * tau);  // q'/a at s_i + tau
-          wv = vmax(wv, dq * dq * iv * (xx + 2.0 * uu * tau));
+        const M2 may = qmax * qmax * iv * xmax > wv;
+        if (!anyLane(may)) continue;
+        for (int l = 0; l < 2; ++l) {
+          if (may[l] == 0) continue;
+          const double disc = c1[l] * c1[l] - 4.0 * c2[l] * c0[l];
+          if (!(disc >= 0.0)) continue;
+          const double h = -0.5 * (c1[l] + std::copysign(std::sqrt(disc), c1[l]));
+          if (h == 0.0) continue;
+          for (const double tau : {h / c2[l], c0[l] / h}) {  // the two roots (h / c2 infinite if c2 = 0)
+            if (!(tau > 0.0 && tau < ds)) continue;
+            const double dq = a[l] + tau * (b[l] + 0.5 * gamma[l] * tau);  // q'/a at s_i + tau
+            wv[l] = std::max(wv[l], dq * dq * iv[l] * (x + 2.0 * u * tau));
+          }
         }
       }
     }

@@ -60,9 +60,16 @@ struct ToppraSettings {
   /// The velocity bound at each gridpoint already uses the largest |q'| over both adjacent intervals (exact with
   /// kKnots, so velocity holds between gridpoints by construction); the acceleration, a quadratic in s inside an
   /// interval, can still peak between its ends. When true, the retimer computes the worst ratio inside every
-  /// interval (acceleration exactly with kKnots, velocity at three interior points) and slows the whole result
-  /// uniformly by the factor that brings it back to 1.
+  /// interval (exactly with kKnots: the acceleration quadratic's vertex, the velocity at its roots) and slows the
+  /// whole result uniformly by the factor that brings it back to 1.
   bool guard_between_gridpoints = true;
+  /// With kInterpolation: one more LP row per joint and stage, the middle Bernstein coefficient of the interval's
+  /// acceleration quadratic, |(alpha + 3/2 ds beta) u + (beta + beta') / 2 x| <= 1. With both ends' rows it puts
+  /// the whole quadratic (its convex hull) within the limit, so on intervals inside one cubic (all of them with
+  /// kKnots) the acceleration holds between gridpoints by construction, only where that bound is active, and the
+  /// guard's uniform slow-down is left with rounding, the velocity's small excess (the curvature of v^2 / q'^2)
+  /// and intervals that contain a knot (kUniform). False: the plain rows of the paper (the guard then pays for the bulge with the whole result).
+  bool bound_acceleration_between_gridpoints = true;
 
   static constexpr int kAutoPerSegment = 8;
   static constexpr int kAutoMinGridpoints = 1001;
@@ -128,7 +135,7 @@ class ToppraWorkspace {
   int capacity_ = 0;
   std::vector<double> alpha_, beta_;  // gridpoints x kMaxDof (row per gridpoint, 0 past dof): q'/a, q''/a
   std::vector<double> s_, xv_, xm_, hi_, x_, u_, sdot_, t_;  // xm_: velocity bound at interval midpoints
-  std::vector<double> rp_, rq_, rlo_, rhi_;  // LP rows of one stage (2 dof + 2 at most)
+  std::vector<double> rp_, rq_, rlo_, rhi_;  // LP rows of one stage (3 dof + 2 at most)
   std::vector<int> rid_;
 };
 
