@@ -1,8 +1,9 @@
 #pragma once
 // A frozen, test-only copy of the retimer as it was before the hot-path rewrite (row arrays rebuilt per stage,
 // the general Seidel LP at every stage, scalar passes), on a given grid; since then the guard's velocity takes its
-// exact maximum inside an interval (at the roots of the acceleration quadratic) instead of three samples. The laws in test_toppra_reference.cpp
-// hold the library to it: same controllable sets, velocity profile and duration within 1e-9 relative.
+// exact maximum inside an interval (at the roots of the acceleration quadratic) instead of three samples. The laws
+// in test_toppra_reference.cpp hold the library to it: same controllable sets, velocity profile and duration within
+// 1e-9 relative.
 // `hull` adds the acceleration hull rows (ToppraSettings::bound_acceleration_between_gridpoints) as plain LP rows.
 #include <algorithm>
 #include <cmath>

@@ -639,6 +639,8 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
   }
 
   // ---- pass 3 (forward, greedy): largest u_i keeping x_{i+1} in K_{i+1} and the stage rows satisfied ----
+  alignas(16) double fp[3 * kLanes];  // the stage's rows (p, q), lane by lane, for the few that lower u
+  alignas(16) double fq[3 * kLanes];
   ws.x_[0] = 0.0;  // start at rest; 0 is in K_0
   for (std::size_t i = 0; i + 1 < N; ++i) {
     const double x = ws.x_[i];
@@ -654,9 +656,8 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     // s_{i+1}: p = alpha' + 2 Delta beta', q = beta'. (u below a row's lower end cannot be repaired by lowering;
     // the check below catches it.)
     const V2 xx = splat(x);
-    const V2 one = splat(1.0);
     V2 uu = splat(u);
-    M2 over = {0, 0};
+    std::uint64_t over = 0;  // bit 16 set + lane: that row's upper end is below u
     V2 worst = splat(0.0);  // max |v| over the rows at u
     for (int set = 0; set < row_sets; ++set) {
       for (int k = 0; k < pairs; ++k) {
@@ -664,23 +665,21 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
         V2 lq;
         rowLanes(al, be, two_delta, set, k, lp, lq);
         const V2 v = lp * uu + lq * xx;
-        over |= lp * v > vabs(lp);
+        const M2 o = lp * v > vabs(lp);
+        over |= static_cast<std::uint64_t>((o[0] & 1) | (o[1] & 2)) << (kLanes * set + 2 * k);
         worst = vmax(worst, vabs(v));
+        std::memcpy(fp + set * kLanes + 2 * k, &lp, sizeof lp);
+        std::memcpy(fq + set * kLanes + 2 * k, &lq, sizeof lq);
       }
     }
-    if (anyLane(over)) {
-      V2 lowest = uu;
-      for (int set = 0; set < row_sets; ++set) {
-        for (int k = 0; k < pairs; ++k) {
-          V2 lp;
-          V2 lq;
-          rowLanes(al, be, two_delta, set, k, lp, lq);
-          const M2 o = lp * (lp * uu + lq * xx) > vabs(lp);
-          const V2 e = ((lp > 0.0) ? one : -one) - lq * xx;
-          lowest = vmin(lowest, o ? e / (o ? lp : one) : lowest);
-        }
+    if (over != 0) {
+      double lowest = u;
+      for (; over != 0; over &= over - 1) {
+        const int r = __builtin_ctzll(over);
+        const double qx = fq[r] * x;
+        lowest = std::min(lowest, ((fp[r] > 0.0 ? 1.0 : -1.0) - qx) / fp[r]);
       }
-      u = std::min(u, hmin(lowest));
+      u = lowest;
       uu = splat(u);
       worst = splat(0.0);
       for (int set = 0; set < row_sets; ++set) {

@@ -68,7 +68,8 @@ struct ToppraSettings {
   /// the whole quadratic (its convex hull) within the limit, so on intervals inside one cubic (all of them with
   /// kKnots) the acceleration holds between gridpoints by construction, only where that bound is active, and the
   /// guard's uniform slow-down is left with rounding, the velocity's small excess (the curvature of v^2 / q'^2)
-  /// and intervals that contain a knot (kUniform). False: the plain rows of the paper (the guard then pays for the bulge with the whole result).
+  /// and intervals that contain a knot (kUniform). False: the plain rows of the paper (the guard then pays for
+  /// the bulge with the whole result).
   bool bound_acceleration_between_gridpoints = true;
 
   static constexpr int kAutoPerSegment = 8;
