@@ -47,8 +47,11 @@ duet::RetimingLimits benchLimits(int dof) {
 
 // BM_Toppra: the default knot grid (B = the argument; the count N is larger: every knot plus at least two
 // intervals per segment, reported as `gridpoints`); BM_ToppraUniform: exactly the argument's gridpoints, the
-// count the peer figures (the toppra C++ library at 100 / 1000 gridpoints) are given for.
-void runToppra(benchmark::State& state, duet::GridMode mode) {
+// count the peer figures (the toppra C++ library at 100 / 1000 gridpoints) are given for. The *Plain variants turn
+// the hull rows off (ToppraSettings::bound_acceleration_between_gridpoints: the paper's rows, what the retimer
+// solved before them). Counter vs_plain: the duration over the plain rows' unguarded one on the same grid (plain
+// TOPP-RA, which exceeds the limits between gridpoints).
+void runToppra(benchmark::State& state, duet::GridMode mode, bool hull = true) {
   const int dof = static_cast<int>(state.range(0));
   const int grid = static_cast<int>(state.range(1));
   duet::PathSpline path;
@@ -59,8 +62,13 @@ void runToppra(benchmark::State& state, duet::GridMode mode) {
   duet::ToppraSettings st;
   st.num_gridpoints = grid;
   st.grid = mode;
+  st.bound_acceleration_between_gridpoints = hull;
   const duet::Toppra toppra(benchLimits(dof), st);
   duet::ToppraWorkspace ws(toppra.gridpointCount(path));
+  duet::ToppraSettings plain = st;
+  plain.bound_acceleration_between_gridpoints = false;
+  plain.guard_between_gridpoints = false;
+  const double plain_duration = duet::Toppra(benchLimits(dof), plain).retime(path, ws).duration;
   double duration = toppra.retime(path, ws).duration;  // warm-up
   for (auto _ : state) {
     const duet::ToppraResult res = toppra.retime(path, ws);
@@ -72,12 +80,17 @@ void runToppra(benchmark::State& state, duet::GridMode mode) {
     duration = res.duration;
   }
   state.counters["duration_s"] = duration;
+  state.counters["vs_plain"] = duration / plain_duration;
   state.counters["gridpoints"] = toppra.gridpointCount(path);
 }
 void BM_Toppra(benchmark::State& state) { runToppra(state, duet::GridMode::kKnots); }
 void BM_ToppraUniform(benchmark::State& state) { runToppra(state, duet::GridMode::kUniform); }
+void BM_ToppraPlain(benchmark::State& state) { runToppra(state, duet::GridMode::kKnots, false); }
+void BM_ToppraUniformPlain(benchmark::State& state) { runToppra(state, duet::GridMode::kUniform, false); }
 BENCHMARK(BM_Toppra)->Args({14, 100})->Args({14, 1000})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ToppraUniform)->Args({14, 100})->Args({14, 1000})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ToppraPlain)->Args({14, 100})->Args({14, 1000})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ToppraUniformPlain)->Args({14, 100})->Args({14, 1000})->Unit(benchmark::kMicrosecond);
 
 void BM_TrajectorySampleRaw(benchmark::State& state) {
   const int dof = static_cast<int>(state.range(0));
