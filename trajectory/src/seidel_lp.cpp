@@ -18,17 +18,20 @@ const char* to_string(Lp2Status s) {
 
 namespace {
 
-inline double tolFor(double bound) {
-  return trajectory_tol::kLpFeasibility * (1.0 + std::abs(bound));  // infinite for an infinite bound: fine
+// Tolerance of a row value p u + q x against a bound: relative to the bound and to the terms' magnitude
+// mag = |p u| + |q x| (the rounding of the value), no absolute floor, so that the LP is invariant under a scaling
+// of a row or of (u, x) (infinite for an infinite bound: fine).
+inline double tolFor(double bound, double mag) {
+  return trajectory_tol::kLpFeasibility * (std::abs(bound) + mag);
 }
 
-/// Intersects [t_lo, t_hi] with {t : lo <= a t + b <= hi}; returns false if the row alone is infeasible
-/// (a == 0 and b outside [lo, hi]). Updates which row bounds each side.
-inline bool clipInterval(double a, double b, double lo, double hi, int row, double& t_lo, double& t_hi,
-                         int& lo_row, int& hi_row) {
-  if (std::abs(a) <= 1e-13) {
-    return b >= lo - tolFor(lo) && b <= hi + tolFor(hi);
-  }
+/// Intersects [t_lo, t_hi] with {t : lo <= a t + b <= hi}, where a t + b is a row's value on the line (u, x) =
+/// (u0, x0) + t (du, dx), (du, dx) a unit vector, a_mag = |p| + |q| the row's size and b_mag = |p u0| + |q x0| its
+/// terms' at t = 0 (solveLp2's rule); false if the row alone is infeasible (parallel to the line relative to its
+/// size, and its value outside [lo, hi]). Updates which row bounds each side.
+inline bool clipLine(double a, double b, double a_mag, double b_mag, double lo, double hi, int row, double& t_lo,
+                     double& t_hi, int& lo_row, int& hi_row) {
+  if (std::abs(a) <= 1e-13 * a_mag) return b >= lo - tolFor(lo, b_mag) && b <= hi + tolFor(hi, b_mag);
   double t1 = (lo - b) / a;  // may be -inf/+inf when lo is infinite
   double t2 = (hi - b) / a;
   if (a < 0.0) std::swap(t1, t2);
@@ -41,6 +44,14 @@ inline bool clipInterval(double a, double b, double lo, double hi, int row, doub
     hi_row = row;
   }
   return true;
+}
+/// clipLine for the row lo <= p u + q x <= hi.
+inline bool clipRow(double p, double q, double lo, double hi, int row, double u0, double x0, double du, double dx,
+                    double& t_lo, double& t_hi, int& lo_row, int& hi_row) {
+  const double pu = p * u0;
+  const double qx = q * x0;
+  return clipLine(p * du + q * dx, pu + qx, std::abs(p) + std::abs(q), std::abs(pu) + std::abs(qx), lo, hi, row,
+                  t_lo, t_hi, lo_row, hi_row);
 }
 
 }  // namespace
@@ -57,11 +68,14 @@ Lp2Result solveLp2(const Lp2Problem& lp) {
   for (int k = 0; k < lp.count; ++k) {
     const double pk = lp.p[k];
     const double qk = lp.q[k];
-    const double val = pk * u + qk * x;
+    const double pu = pk * u;
+    const double qx = qk * x;
+    const double val = pu + qx;
+    const double mag = std::abs(pu) + std::abs(qx);
     double target;
-    if (val > lp.hi[k] + tolFor(lp.hi[k])) {
+    if (val > lp.hi[k] + tolFor(lp.hi[k], mag)) {
       target = lp.hi[k];
-    } else if (val < lp.lo[k] - tolFor(lp.lo[k])) {
+    } else if (val < lp.lo[k] - tolFor(lp.lo[k], mag)) {
       target = lp.lo[k];
     } else {
       continue;
@@ -81,14 +95,14 @@ Lp2Result solveLp2(const Lp2Problem& lp) {
     double t_hi = kInf;
     int lo_row = -1;
     int hi_row = -1;
-    bool ok = clipInterval(du, u0, lp.u_lo, lp.u_hi, -1, t_lo, t_hi, lo_row, hi_row) &&
-              clipInterval(dx, x0, lp.x_lo, lp.x_hi, -1, t_lo, t_hi, lo_row, hi_row);
+    bool ok = clipLine(du, u0, 1.0, std::abs(u0), lp.u_lo, lp.u_hi, -1, t_lo, t_hi, lo_row, hi_row) &&
+              clipLine(dx, x0, 1.0, std::abs(x0), lp.x_lo, lp.x_hi, -1, t_lo, t_hi, lo_row, hi_row);
     for (int j = 0; ok && j < k; ++j) {
-      const double a = lp.p[j] * du + lp.q[j] * dx;
-      const double b = lp.p[j] * u0 + lp.q[j] * x0;
-      ok = clipInterval(a, b, lp.lo[j], lp.hi[j], j, t_lo, t_hi, lo_row, hi_row);
+      ok = clipRow(lp.p[j], lp.q[j], lp.lo[j], lp.hi[j], j, u0, x0, du, dx, t_lo, t_hi, lo_row, hi_row);
     }
-    const double slack = trajectory_tol::kLpFeasibility * (1.0 + std::abs(t_lo) + std::abs(t_hi));
+    // Relative to the line's distance from the origin and the ends, in the units of (u, x).
+    const double slack =
+        trajectory_tol::kLpFeasibility * (std::abs(u0) + std::abs(x0) + std::abs(t_lo) + std::abs(t_hi));
     if (!ok || !(t_lo <= t_hi + slack)) {
       res.failed_row = k;
       return res;

@@ -162,16 +162,23 @@ inline void rowLanes(const double* al, const double* be, double two_delta, int s
 struct LpRow {
   double p, q, lo, hi;
 };
-// The LP's feasibility tolerance for a bound (solveLp2's rule).
-inline double lpTol(double bound) { return trajectory_tol::kLpFeasibility * (1.0 + std::abs(bound)); }
+// The LP's feasibility tolerance for a row value p u + q x against a bound (solveLp2's rule): relative to the bound
+// and to the terms' magnitude mag = |p u| + |q x|, with no absolute floor, so that it scales with the row. (An
+// absolute floor made the K_{i+1} row, in units of x, tolerate violations far larger than itself under tiny
+// limits, and the stages lost feasibility.) The acceleration rows are normalized (bound 1).
+inline double rowTol(double bound, double mag) { return trajectory_tol::kLpFeasibility * (std::abs(bound) + mag); }
+// The acceleration rows' tolerance at |p u + q x| near their bound 1.
+constexpr double kAccelTol = 2.0 * trajectory_tol::kLpFeasibility;
 // Rows a backward stage may insert before it hands over to solveLp2 (at most 2 kMaxDof + 2 rows exist).
 constexpr int kMaxInsertions = 3 * kMaxDof + 2;
 
-/// Intersects [t_lo, t_hi] with {t : lo <= a t + b <= hi} (solveLp2's rule); false if the row alone is
-/// infeasible (a == 0 and b outside [lo, hi]). Updates which row bounds each side.
-inline bool clipInterval(double a, double b, double lo, double hi, int row, double& t_lo, double& t_hi,
-                         int& lo_row, int& hi_row) {
-  if (std::abs(a) <= 1e-13) return b >= lo - lpTol(lo) && b <= hi + lpTol(hi);
+/// Intersects [t_lo, t_hi] with {t : lo <= a t + b <= hi}, where a t + b is a row's value on the line (u, x) =
+/// (u0, x0) + t (du, dx), (du, dx) a unit vector, a_mag = |p| + |q| the row's size and b_mag = |p u0| + |q x0| its
+/// terms' at t = 0 (solveLp2's rule); false if the row alone is infeasible (parallel to the line relative to its
+/// size, and its value outside [lo, hi]). Updates which row bounds each side.
+inline bool clipLine(double a, double b, double a_mag, double b_mag, double lo, double hi, int row, double& t_lo,
+                     double& t_hi, int& lo_row, int& hi_row) {
+  if (std::abs(a) <= 1e-13 * a_mag) return b >= lo - rowTol(lo, b_mag) && b <= hi + rowTol(hi, b_mag);
   const double ia = 1.0 / a;
   double t1 = (lo - b) * ia;  // may be -inf/+inf when lo is infinite
   double t2 = (hi - b) * ia;
@@ -185,6 +192,14 @@ inline bool clipInterval(double a, double b, double lo, double hi, int row, doub
     hi_row = row;
   }
   return true;
+}
+/// clipLine for the row lo <= p u + q x <= hi.
+inline bool clipRow(double p, double q, double lo, double hi, int row, double u0, double x0, double du, double dx,
+                    double& t_lo, double& t_hi, int& lo_row, int& hi_row) {
+  const double pu = p * u0;
+  const double qx = q * x0;
+  return clipLine(p * du + q * dx, pu + qx, std::abs(p) + std::abs(q), std::abs(pu) + std::abs(qx), lo, hi, row,
+                  t_lo, t_hi, lo_row, hi_row);
 }
 
 ToppraResult invalid(InvalidInputReason r, int joint = -1) {
@@ -416,6 +431,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     double u = 0.0;  // the box optimum (c_u = 0: u = 0, inside the box)
     double x = x_hi;
     int inserted[kMaxInsertions];
+    LpRow inserted_row[kMaxInsertions];  // row(inserted[k]), kept so that the 1-D LPs do not rebuild them
     int count = 0;
     int act0 = -1;
     int act1 = -1;
@@ -434,14 +450,15 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
       double t_hi = kInf;
       int lo_row = -1;
       int hi_row = -1;
-      bool ok = clipInterval(du, u0, -u_cap, u_cap, -1, t_lo, t_hi, lo_row, hi_row) &&
-                clipInterval(dx, x0, 0.0, x_hi, -1, t_lo, t_hi, lo_row, hi_row);
+      bool ok = clipLine(du, u0, 1.0, std::abs(u0), -u_cap, u_cap, -1, t_lo, t_hi, lo_row, hi_row) &&
+                clipLine(dx, x0, 1.0, std::abs(x0), 0.0, x_hi, -1, t_lo, t_hi, lo_row, hi_row);
       for (int k = 0; ok && k < count; ++k) {
-        const LpRow o = row(inserted[k]);
-        ok = clipInterval(o.p * du + o.q * dx, o.p * u0 + o.q * x0, o.lo, o.hi, inserted[k], t_lo, t_hi, lo_row,
-                          hi_row);
+        const LpRow& o = inserted_row[k];
+        ok = clipRow(o.p, o.q, o.lo, o.hi, inserted[k], u0, x0, du, dx, t_lo, t_hi, lo_row, hi_row);
       }
-      const double slack = trajectory_tol::kLpFeasibility * (1.0 + std::abs(t_lo) + std::abs(t_hi));
+      // Relative to the line's distance from the origin and the ends (solveLp2's rule), in the units of (u, x).
+      const double slack =
+          trajectory_tol::kLpFeasibility * (std::abs(u0) + std::abs(x0) + std::abs(t_lo) + std::abs(t_hi));
       if (!ok || !(t_lo <= t_hi + slack)) return false;
       double t;
       if (t_lo > t_hi) {  // within slack: a single (numerically fuzzy) point
@@ -460,15 +477,19 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
       u = u0 + t * du;
       x = x0 + t * dx;
       act0 = h;
+      inserted_row[count] = r;
       inserted[count++] = h;
       return true;
     };
     // The bound row h violates at (u, x), or NaN if none (the LP's tolerance).
     auto violatedBound = [&](int h) {
       const LpRow r = row(h);
-      const double v = r.p * u + r.q * x;
-      if (v > r.hi + lpTol(r.hi)) return r.hi;
-      if (v < r.lo - lpTol(r.lo)) return r.lo;
+      const double pu = r.p * u;
+      const double qx = r.q * x;
+      const double v = pu + qx;
+      const double mag = std::abs(pu) + std::abs(qx);
+      if (v > r.hi + rowTol(r.hi, mag)) return r.hi;
+      if (v < r.lo - rowTol(r.lo, mag)) return r.lo;
       return std::numeric_limits<double>::quiet_NaN();
     };
     // One pass over every row at (u, x): the most violated acceleration row, else the K_{i+1} or midpoint row;
@@ -489,7 +510,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
         }
       }
       const double m = hmax(worst);
-      if (m > 1.0 + lpTol(1.0)) {
+      if (m > 1.0 + kAccelTol) {
         h = -1;
         for (int set = 0; set < row_sets && h < 0; ++set) {
           for (int j = 0; j < n; ++j) {
@@ -541,6 +562,8 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
             x = vx;
             inserted[0] = warm0;
             inserted[1] = warm1;
+            inserted_row[0] = a;
+            inserted_row[1] = b;
             count = 2;
             act0 = warm0;
             act1 = warm1;
@@ -691,9 +714,11 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
         }
       }
     }
-    // Lower sides: every row must admit u (up to rounding), and u >= k_lo keeps x_{i+1} >= 0.
-    const double excess = std::max(std::max(0.0, k_lo - u) * two_delta, hmax(worst) - 1.0);  // x / row units
-    if (excess > trajectory_tol::kForwardSlack) {
+    // Lower sides: every row must admit u (up to rounding), and u >= k_lo keeps x_{i+1} >= 0. Both relative: the
+    // rows are normalized, the step below 0 is measured against x_i + hi_{i+1} (x units scale with the limits).
+    const double below = std::max(0.0, k_lo - u) * two_delta;
+    if (hmax(worst) - 1.0 > trajectory_tol::kForwardSlack ||
+        below > trajectory_tol::kForwardSlack * (x + ws.hi_[i + 1])) {
       // Empty only by rounding in exact arithmetic (x_i is in K_i); beyond a small slack report the stage.
       res.status = ToppraStatus::kInfeasibleAtStage;
       res.stage = static_cast<int>(i);

@@ -35,8 +35,9 @@ struct Lp2Result {
   int failed_row = -1;  ///< on kInfeasible: the row whose addition emptied the feasible set
 };
 
-/// Solves the LP; rows are added in index order. Feasibility tolerance: trajectory_tol::kLpFeasibility
-/// relative to (1 + |bound|). Allocation-free.
+/// Solves the LP; rows are added in index order. Feasibility tolerance: trajectory_tol::kLpFeasibility relative
+/// to |bound| + |p u| + |q x| of each row, with no absolute floor, so that scaling a row, or u and x together,
+/// scales the tolerance with it (the retimer's x = sdot^2 scales with the limits squared). Allocation-free.
 [[nodiscard]] Lp2Result solveLp2(const Lp2Problem& lp);
 
 }  // namespace duet

@@ -9,11 +9,13 @@ inline constexpr double kDuplicateWaypoint = 1e-12;
 inline constexpr double kZeroLength = 1e-12;
 /// Cap on the squared path speed x = sdot^2 (path units^2/s^2) where no limit bounds it (q'(s) = q''(s) = 0).
 inline constexpr double kMaxSquaredPathSpeed = 1e12;
-/// Feasibility tolerance of the 2-variable LP, relative to (1 + |bound|) of each two-sided row.
+/// Feasibility tolerance of the 2-variable LP, relative to |bound| + |p u| + |q x| of each row (no absolute floor:
+/// x = sdot^2 scales with the limits squared, and an absolute floor made tiny limits infeasible).
 inline constexpr double kLpFeasibility = 1e-10;
 /// A row whose normal is shorter than this is treated as constant (0 * y in [lo, hi]).
 inline constexpr double kLpTinyNormal = 1e-300;
-/// A forward-pass step may violate a stage row by this much (relative) before the stage is called infeasible.
+/// A forward-pass step may violate a (normalized) stage row by this much, or step below x = 0 by this much relative
+/// to x_i + hi_{i+1}, before the stage is called infeasible.
 inline constexpr double kForwardSlack = 1e-7;
 /// Default relative tolerance of checkSampledLimits. With the between-gridpoint guard on (default) the measured
 /// excess at 1 kHz samples is < 1e-9 on the default grid and stays below 1e-3 on coarse (200-point) grids, where
