@@ -431,7 +431,10 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
     double u = 0.0;  // the box optimum (c_u = 0: u = 0, inside the box)
     double x = x_hi;
     int inserted[kMaxInsertions];
-    LpRow inserted_row[kMaxInsertions];  // row(inserted[k]), kept so that the 1-D LPs do not rebuild them
+    // row(inserted[k]) for k >= warm_count, kept so that the 1-D LPs do not rebuild them (the warm vertex's two
+    // rows are rebuilt only if a later row is inserted, which at fine grids is the rarer case).
+    LpRow inserted_row[kMaxInsertions];
+    int warm_count = 0;
     int count = 0;
     int act0 = -1;
     int act1 = -1;
@@ -453,7 +456,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
       bool ok = clipLine(du, u0, 1.0, std::abs(u0), -u_cap, u_cap, -1, t_lo, t_hi, lo_row, hi_row) &&
                 clipLine(dx, x0, 1.0, std::abs(x0), 0.0, x_hi, -1, t_lo, t_hi, lo_row, hi_row);
       for (int k = 0; ok && k < count; ++k) {
-        const LpRow& o = inserted_row[k];
+        const LpRow o = k < warm_count ? row(inserted[k]) : inserted_row[k];
         ok = clipRow(o.p, o.q, o.lo, o.hi, inserted[k], u0, x0, du, dx, t_lo, t_hi, lo_row, hi_row);
       }
       // Relative to the line's distance from the origin and the ends (solveLp2's rule), in the units of (u, x).
@@ -539,6 +542,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
       u = 0.0;
       x = x_hi;
       count = 0;
+      warm_count = 0;
       act0 = act1 = -1;
       // The previous stage's vertex: if this stage's two rows meet inside the box with the objective's gradient
       // in the cone of their outward normals (KKT, sign tests only), the vertex is the optimum of those two rows
@@ -562,8 +566,7 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
             x = vx;
             inserted[0] = warm0;
             inserted[1] = warm1;
-            inserted_row[0] = a;
-            inserted_row[1] = b;
+            warm_count = 2;
             count = 2;
             act0 = warm0;
             act1 = warm1;
