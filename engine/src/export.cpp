@@ -464,12 +464,13 @@ std::string ros2JointTrajectory(const Problem& problem, const PipelineResult& r,
   out += "# joint_names: the setup's arms." + std::string(to_string(arm)) +
          ".controller_joint_names (URDF names where it has none), in URDF chain order\n";
   const double rate = tr.size() > 1 ? (tr.size() - 1) / (tr.time.back() - tr.time.front()) : 0.0;
+  const double verify_rate = r.verify_rate > 0.0 ? r.verify_rate : rate;  // 0 for a trajectory at rest
   if (points.samples.size() == static_cast<std::size_t>(tr.size())) {
     out += strprintf(
                   "# points: dense, every control sample (%d at %.6g Hz), each one a sample the acceptance verified at %.6g Hz\n"
                   "#   (residual, position limits, finite-difference velocity/acceleration, collision with its between-sample\n"
                   "#   guarantee at that rate); the points' own differences are averages of verified ones, within the limits\n",
-                  tr.size(), rate, r.verify_rate);
+                  tr.size(), rate, verify_rate);
   } else {
     const std::string worst =
         points.max_deviation_joint >= 0 ? lr_names[static_cast<std::size_t>(points.max_deviation_joint)] : "none";
@@ -479,7 +480,7 @@ std::string ros2JointTrajectory(const Problem& problem, const PipelineResult& r,
                   "#   The quintic through the points' positions, velocities and accelerations (what joint_trajectory_controller\n"
                   "#   interpolates) differs from the verified samples by up to %.3g (rad or m; %s at t = %.6g s), with a\n"
                   "#   constraint residual up to %.3g m, %.3g rad; its limits and collisions are not checked.\n",
-                  points.samples.size(), tr.size(), rate, r.verify_rate, points.rate, points.max_deviation, worst.c_str(),
+                  points.samples.size(), tr.size(), rate, verify_rate, points.rate, points.max_deviation, worst.c_str(),
                   points.max_deviation_time, points.max_residual_position, points.max_residual_rotation);
   }
   out += "{\"header\": {\"stamp\": {\"sec\": 0, \"nanosec\": 0}, \"frame_id\": \"\"},\n \"joint_names\": [";
