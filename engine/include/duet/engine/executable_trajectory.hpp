@@ -92,9 +92,9 @@ class ExecutableTrajectory {
   bool sampleLeaderFollower(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qd,
                             Eigen::Ref<Eigen::VectorXd> qdd);
   // The executed spline's point, velocity and acceleration at t (x_, xd_, xdd_) projected on its chart into q
-  // (refined to round-off except at the two ends); the chart in `chart`. False when neither chart
-  // projects it.
-  bool project(double t, Eigen::Ref<Eigen::VectorXd> q, ProjectionChart& chart);
+  // (refined to round-off except at the two ends: `refined` says which); the chart in `chart`. False when
+  // neither chart projects it.
+  bool project(double t, Eigen::Ref<Eigen::VectorXd> q, ProjectionChart& chart, bool& refined);
   // Permutes a leader/follower vector into left/right order in place (BimanualSystem::toLeftRight).
   void toLeftRight(Eigen::Ref<Eigen::VectorXd> v);
 
@@ -106,7 +106,6 @@ class ExecutableTrajectory {
   std::unique_ptr<SystemWorkspace> ws_;
   VectorX left_, right_;  // the arms' parts of a permuted vector
   VectorX x_, xd_, xdd_;  // the executed spline's point, velocity and acceleration before the projection
-  bool refined_ = false;  // the last projection was refined (refineProjection)
 };
 
 }  // namespace duet
