@@ -133,9 +133,7 @@ inline V2 vabs(V2 a) {
   return reinterpret_cast<V2>(reinterpret_cast<M2>(a) & M2{kMask, kMask});
 }
 inline V2 vmax(V2 a, V2 b) { return a > b ? a : b; }
-inline V2 vmin(V2 a, V2 b) { return a < b ? a : b; }
 inline double hmax(V2 a) { return std::max(a[0], a[1]); }
-inline double hmin(V2 a) { return std::min(a[0], a[1]); }
 inline bool anyLane(M2 m) { return (m[0] | m[1]) != 0; }
 
 // Lanes 2k, 2k + 1 of one set of acceleration rows |p u + q x| <= 1 of the stage on [s_i, s_i + ds] (al, be: the
