@@ -7,6 +7,7 @@
 
 #include "duet/kinematics/ik_dls.hpp"
 #include "duet/kinematics/ik_factory.hpp"
+#include "duet/kinematics/jacobian_rate.hpp"
 #include "duet/kinematics/lie.hpp"
 #include "duet/kinematics/sampling.hpp"
 
@@ -94,6 +95,7 @@ BimanualSystem::BimanualSystem(std::shared_ptr<const BimanualSetup> setup, std::
   X_TEeL_ = L.X_EeT.inverse();
   X_BFW_ = F.X_WB.inverse();
   X_TEeF_ = F.X_EeT.inverse();
+  Ad_BFBL_ = adjoint(X_BFW_ * X_WBL_);
   buildReachabilityBox();
 }
 
@@ -143,6 +145,104 @@ IkStatus BimanualSystem::liftStep(const Eigen::Ref<const VectorX>& q_L, const Ei
     return IkStatus::kUnreachable;
   }
   return step_corrector_[index(follower())]->solve(target, seed_F, ws.ik, q_F);
+}
+
+namespace {
+using Matrix6Xt = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::ColMajor, kMaxDof, 6>;
+
+// J^+ = J^T G of a full-rank 6 x m Jacobian, and G = (J J^T)^-1. False when J J^T is not positive definite (J
+// singular).
+bool pseudoInverse(const Matrix6X& J, Matrix6Xt& J_pinv, Matrix6& G) {
+  Matrix6 A;
+  A.noalias() = J * J.transpose();
+  const Eigen::LLT<Matrix6> llt(A);
+  if (llt.info() != Eigen::Success) return false;
+  Matrix6 L_inv = Matrix6::Identity();
+  llt.matrixL().solveInPlace(L_inv);
+  G.noalias() = L_inv.transpose() * L_inv;
+  J_pinv.noalias() = J.transpose() * G;
+  return true;
+}
+}  // namespace
+
+bool BimanualSystem::liftMotion(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& qd_L,
+                                const Eigen::Ref<const VectorX>& qdd_L, const Eigen::Ref<const VectorX>& q_F,
+                                const Eigen::Ref<const VectorX>& s_F, const Eigen::Ref<const VectorX>& sd_F,
+                                const Eigen::Ref<const VectorX>& sdd_F, VectorX& qd_F, VectorX& qdd_F) const {
+  const int m = static_cast<int>(q_F.size());
+  // The leader's spatial twist and acceleration carried to the follower's base frame: those of the follower's
+  // tip, which the constraint holds rigidly to the leader's.
+  Matrix6X J, J_rate;
+  leaderModel().jacobian(q_L, J, JacobianFrame::kSpatial);
+  spatialJacobianRate(J, qd_L, J_rate);
+  Vector6 twist, accel;
+  twist.noalias() = J * qd_L;
+  accel.noalias() = J * qdd_L;
+  accel.noalias() += J_rate * qd_L;
+  const Vector6 V = Ad_BFBL_ * twist;
+  const Vector6 A = Ad_BFBL_ * accel;
+
+  followerModel().jacobian(q_F, J, JacobianFrame::kSpatial);
+  Matrix6Xt J_pinv;
+  Matrix6 G;
+  if (!pseudoInverse(J, J_pinv, G)) return false;
+  // N v = v - J^+ J v: the part of v in J's null space.
+  const auto addNullPart = [&](const VectorX& v, VectorX& out) {
+    Vector6 Jv;
+    Jv.noalias() = J * v;
+    out += v;
+    out.noalias() -= J_pinv * Jv;
+  };
+  // The task part: J qd = V; the null-space part the seed's (all of it for a 6-joint arm).
+  Vector6 r = V;
+  r.noalias() -= J * sd_F;
+  qd_F = sd_F;
+  qd_F.noalias() += J_pinv * r;
+  // A redundant arm: the lift lands where the correction c = q_F - s has no part in the null space, N c = 0 (to
+  // second order in |c|: warm DLS steps are minimum-norm). With P = J^+ J = I - N, differentiating N c = 0
+  // gives N (qd - sd) = Pdot c and N (qdd - sdd) = Pddot c + 2 Pdot (qd - sd), where
+  // Pdot = N Jdot^T G J + J^T G Jdot N; on c (P c = c) and in N's range these reduce to
+  //   N Pdot v = N Jdot^T G J v, and
+  //   N Pddot c = N (Jddot^T y + Jdot^T G (Jdot c - Jdot J^T y - 2 J Jdot^T y)), y = G J c.
+  // Jdot for the velocity term along the task-part velocity: its O(|c|) error moves the term by O(|c|^2).
+  const bool redundant = m > 6;
+  VectorX c(m);
+  Vector6 y = Vector6::Zero();
+  if (redundant) {
+    c = q_F - s_F;
+    y.noalias() = J_pinv.transpose() * c;
+    spatialJacobianRate(J, qd_F, J_rate);
+    VectorX v(m);
+    v.noalias() = J_rate.transpose() * y;
+    addNullPart(v, qd_F);
+  }
+  // The acceleration: J qdd = A - Jdot qd, the seed's acceleration in the null space.
+  spatialJacobianRate(J, qd_F, J_rate);
+  r = A;
+  r.noalias() -= J_rate * qd_F;
+  r.noalias() -= J * sdd_F;
+  qdd_F = sdd_F;
+  qdd_F.noalias() += J_pinv * r;
+  if (redundant) {
+    const VectorX w = qd_F - sd_F;
+    Matrix6X J_second;
+    spatialJacobianSecondRate(J, qd_F, qdd_F, J_second);
+    VectorX Jty(m), JdotT_y(m), turn(m);
+    Jty.noalias() = J.transpose() * y;
+    JdotT_y.noalias() = J_rate.transpose() * y;
+    Vector6 u;
+    u.noalias() = J_rate * (c - Jty);
+    u.noalias() -= 2.0 * (J * JdotT_y);
+    Vector6 y_w;
+    y_w.noalias() = J_pinv.transpose() * w;
+    // 2 Jdot^T G J w + Jddot^T y + Jdot^T G u
+    Vector6 g = 2.0 * y_w;
+    g.noalias() += G * u;
+    turn.noalias() = J_rate.transpose() * g;
+    turn.noalias() += J_second.transpose() * y;
+    addNullPart(turn, qdd_F);
+  }
+  return true;
 }
 
 IkStatus BimanualSystem::liftRandom(const Eigen::Ref<const VectorX>& q_L, std::mt19937_64& rng, SystemWorkspace& ws,

@@ -90,16 +90,13 @@ bool ExecutableTrajectory::sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen
 bool ExecutableTrajectory::samplePositions(double t, Eigen::Ref<Eigen::VectorXd> q, JointOrder order) {
   if (sys_ == nullptr || std::isnan(t) || q.size() != dof()) return false;
   ProjectionChart chart = ProjectionChart::kFollower;
-  bool refined = false;
-  if (!project(t, q, chart, refined)) return false;
+  if (!project(t, q, chart)) return false;
   if (order == JointOrder::kLeftRight) toLeftRight(q);
   return true;
 }
 
-bool ExecutableTrajectory::project(double t, Eigen::Ref<Eigen::VectorXd> q, ProjectionChart& chart,
-                                   bool& refined) {
+bool ExecutableTrajectory::project(double t, Eigen::Ref<Eigen::VectorXd> q, ProjectionChart& chart) {
   chart = ProjectionChart::kFollower;
-  refined = false;
   if (!traj_.valid()) {
     q = rest_;
     return projectOnManifold(*sys_, swapped_.get(), q, *ws_, chart);
@@ -119,23 +116,21 @@ bool ExecutableTrajectory::project(double t, Eigen::Ref<Eigen::VectorXd> q, Proj
   if (!projectOnManifold(*sys_, swapped_.get(), q, *ws_, chart)) return false;
   // The ends stay the path's end states as the re-solve leaves them (the robot's readings as given stay bit for
   // bit); every other point is refined to round-off.
-  refined = tau > 0.0 && tau < traj_.duration();
-  if (refined) refineProjection(*sys_, swapped_.get(), chart, q, *ws_);
+  if (tau > 0.0 && tau < traj_.duration()) refineProjection(*sys_, swapped_.get(), chart, q, *ws_);
   return true;
 }
 
 bool ExecutableTrajectory::sampleLeaderFollower(double t, Eigen::Ref<Eigen::VectorXd> q,
                                                 Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> qdd) {
   ProjectionChart chart = ProjectionChart::kFollower;
-  bool refined = false;
-  if (!project(t, q, chart, refined)) return false;
+  if (!project(t, q, chart)) return false;
   if (!traj_.valid()) {
     qd.setZero();
     qdd.setZero();
     return true;
   }
   // The re-solved arm's velocity and acceleration are those of its positions, not of the spline's coordinate.
-  return projectMotion(*sys_, swapped_.get(), chart, x_, xd_, xdd_, q, refined, *ws_, qd, qdd);
+  return projectMotion(*sys_, swapped_.get(), chart, x_, xd_, xdd_, q, qd, qdd);
 }
 
 void ExecutableTrajectory::toLeftRight(Eigen::Ref<Eigen::VectorXd> v) {

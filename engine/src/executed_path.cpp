@@ -81,37 +81,25 @@ void refineProjection(const BimanualSystem& sys, const BimanualSystem* swapped, 
 bool projectMotion(const BimanualSystem& sys, const BimanualSystem* swapped, ProjectionChart chart,
                    const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& xd,
                    const Eigen::Ref<const Eigen::VectorXd>& xdd, const Eigen::Ref<const Eigen::VectorXd>& q,
-                   bool refined, SystemWorkspace& ws, Eigen::Ref<Eigen::VectorXd> qd,
-                   Eigen::Ref<Eigen::VectorXd> qdd) {
+                   Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> qdd) {
   const bool follower = chart == ProjectionChart::kFollower;
   if (!follower && swapped == nullptr) return false;
-  const BimanualSystem& chart_sys = follower ? sys : *swapped;
-  const int nL = sys.leaderDof(), nF = sys.followerDof();
-  const int offset = follower ? nL : 0;           // the re-solved arm's block in q
-  const int m = follower ? nF : nL;
-  const int kept = follower ? 0 : nL;              // the kept arm's block
-  const int nk = follower ? nL : nF;
-  VectorX center = q.segment(offset, m);
-  if (!refined) chart_sys.refineLift(q.segment(kept, nk), center, ws);  // differences between refined re-solves
   qd = xd;
   qdd = xdd;
   if (xd.cwiseAbs().maxCoeff() == 0.0 && xdd.cwiseAbs().maxCoeff() == 0.0) return true;  // at rest
-  // Richardson's extrapolation of central differences at steps h and h/2: the truncation of one difference
-  // (h^2 times the projected motion's fourth derivative along the Taylor curve, which its acceleration term
-  // makes large near a singular set) cancels to O(h^4), while the steps stay long enough that the re-solve's
-  // round-off (up to ~1e-14 rad near a singular set, amplified by 1/h^2) stays small.
-  const double h = kProjectionDifferenceStep;
-  VectorX point(x.size()), part[4];  // re-solves at tau = +h, -h, +h/2, -h/2
-  const double taus[4] = {h, -h, 0.5 * h, -0.5 * h};
-  for (int i = 0; i < 4; ++i) {
-    point = x + taus[i] * xd + (0.5 * taus[i] * taus[i]) * xdd;
-    if (!std::isfinite(resolve(sys, swapped, point, chart, ws, part[i]))) return false;
-    chart_sys.refineLift(point.segment(kept, nk), part[i], ws);
-  }
-  const double g = 0.5 * h;
-  qd.segment(offset, m) = (4.0 * (part[2] - part[3]) / (2.0 * g) - (part[0] - part[1]) / (2.0 * h)) / 3.0;
-  qdd.segment(offset, m) =
-      (4.0 * (part[2] - 2.0 * center + part[3]) / (g * g) - (part[0] - 2.0 * center + part[1]) / (h * h)) / 3.0;
+  // In the chart's own system the kept arm leads and the re-solved arm follows.
+  const BimanualSystem& chart_sys = follower ? sys : *swapped;
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  const int offset = follower ? nL : 0;  // the re-solved arm's block in q
+  const int m = follower ? nF : nL;
+  const int kept = follower ? 0 : nL;    // the kept arm's block
+  const int nk = follower ? nL : nF;
+  VectorX v(m), a(m);
+  if (!chart_sys.liftMotion(q.segment(kept, nk), xd.segment(kept, nk), xdd.segment(kept, nk), q.segment(offset, m),
+                            x.segment(offset, m), xd.segment(offset, m), xdd.segment(offset, m), v, a))
+    return false;
+  qd.segment(offset, m) = v;
+  qdd.segment(offset, m) = a;
   return true;
 }
 

@@ -125,6 +125,21 @@ class BimanualSystem {
   void refineLift(const Eigen::Ref<const VectorX>& q_L, VectorX& q_F, SystemWorkspace& ws) const;
   [[nodiscard]] IkStatus liftStep(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                                   SystemWorkspace& ws, VectorX& q_F) const;
+  /// The velocity and acceleration of the lifted follower, t -> lift(q_L(t), s(t)) for a leader moving with
+  /// (qd_L, qdd_L) and a seed s_F moving with (sd_F, sdd_F), at q_F = lift(q_L, s_F) (refined or not). The
+  /// follower's spatial twist is the leader's carried by the fixed base-to-base transform, and its derivative
+  /// the leader's spatial acceleration carried the same way (J qd = V, J qdd + Jdot qd = A; Jdot and Jddot from
+  /// the Jacobians' columns, kinematics/jacobian_rate.hpp). A follower with more joints than the task keeps the
+  /// lift's redundancy rule: warm DLS steps are minimum-norm, so the lift lands where the correction q_F - s_F
+  /// has no part in J's null space (to second order in the correction), and the null-space parts of qd_F and
+  /// qdd_F follow from differentiating that condition. Exact for a 6-joint follower; for a redundant one up to
+  /// terms of the second order in the correction. False (outputs unspecified) where the follower is singular.
+  /// No allocation.
+  bool liftMotion(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& qd_L,
+                  const Eigen::Ref<const VectorX>& qdd_L, const Eigen::Ref<const VectorX>& q_F,
+                  const Eigen::Ref<const VectorX>& s_F, const Eigen::Ref<const VectorX>& sd_F,
+                  const Eigen::Ref<const VectorX>& sdd_F,
+                  VectorX& qd_F, VectorX& qdd_F) const;
 
   /// The chart for a sample: the follower for q_L on a random branch / redundancy (analytic followers: a
   /// random one of all IK solutions; numeric followers: a short-budget solve from a random seed, so that the
@@ -177,6 +192,7 @@ class BimanualSystem {
   VectorX lower_, upper_, velocity_, acceleration_;
   // Follower target chain: X_BF_E* = X_BF_W * X_WBL * FK_L(q_L) * X_L_EeT * T_LF * X_F_TEe
   Eigen::Isometry3d X_WBL_, X_LeeT_, X_BFW_, X_TEeF_, X_WBL_inv_, X_TEeL_;
+  Matrix6 Ad_BFBL_;  // spatial twists from the leader's base frame to the follower's: adjoint(X_BFW * X_WBL)
   Eigen::AlignedBox3d reach_box_;
   bool box_enabled_ = false;
 };

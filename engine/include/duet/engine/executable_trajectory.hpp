@@ -4,18 +4,17 @@
 /// uniform slow-down that puts its end on the control grid. `sample(t)` gives both arms' positions exactly on the
 /// constraint (one arm re-solved from the spline's point by the stretch's chart, as the exported samples are),
 /// and the velocities and accelerations of those positions (the kept arm's from the spline, the re-solved
-/// arm's by differences of its re-solve, within 1e-6 of the limits). The pipeline samples its exported trajectory through
-/// this object: sampling at the exported times reproduces every exported sample bit for bit.
+/// arm's those of its lift: projectMotion). The pipeline samples its exported trajectory through this object:
+/// sampling at the exported times reproduces every exported sample bit for bit.
 ///
 /// Real-time contract of `sample` (either arm order): no allocation, no lock, no system call; its work is one
 /// binary search over the TOPP-RA grid (O(log G), G gridpoints), one over the executed spline's knots
-/// (O(log K)), one evaluation of a cubic of 2n joints, and five re-solves of one arm by warm IK, each followed by
-/// one Gauss-Newton step (FK + Jacobian + a 6x6 Cholesky solve): the point itself, and four points along its
-/// Taylor curve whose differences give the re-solved arm's velocity and acceleration (projectMotion). A re-solve
-/// is the closed form with its polish on arms with analytic IK (iiwa, UR5), the damped least squares
-/// corrector's bounded iterations otherwise; the point's own re-solve tries the other chart only where the first
-/// correction is large (near the re-solved arm's singular set, see projectOnManifold). `samplePositions` does
-/// the point's re-solve alone. docs/engine.md "Executable trajectory" has the measured figures.
+/// (O(log K)), one evaluation of a cubic of 2n joints, one re-solve of one arm by warm IK (the damped least
+/// squares corrector's bounded iterations) followed by one Gauss-Newton step (FK + Jacobian + a 6x6 Cholesky
+/// solve), and for the derivatives two spatial Jacobians (one per arm), the re-solved arm's pseudo-inverse
+/// (one 6x6 Cholesky factor) and O(n) twist brackets (BimanualSystem::liftMotion). The re-solve tries the other chart only where the first correction is large
+/// (near the re-solved arm's singular set, see projectOnManifold). `samplePositions` does the re-solve alone.
+/// docs/engine.md "Executable trajectory" has the measured figures.
 ///
 /// Thread-safety: one object is one thread's (sampling uses its own IK workspace); copies are independent
 /// (copying allocates). The systems are shared const.
@@ -83,8 +82,8 @@ class ExecutableTrajectory {
   /// pipeline verified). Allocation-free; see the real-time contract above.
   bool sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qd,
               Eigen::Ref<Eigen::VectorXd> qdd, JointOrder order = JointOrder::kLeaderFollower);
-  /// The positions of sample(t) alone, bit for bit, for a position-controlled loop: one re-solve instead of five
-  /// (no velocities or accelerations). Same contract and failures as sample().
+  /// The positions of sample(t) alone, bit for bit, for a position-controlled loop (no velocities or
+  /// accelerations). Same contract and failures as sample().
   bool samplePositions(double t, Eigen::Ref<Eigen::VectorXd> q, JointOrder order = JointOrder::kLeaderFollower);
 
  private:
@@ -92,9 +91,8 @@ class ExecutableTrajectory {
   bool sampleLeaderFollower(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> qd,
                             Eigen::Ref<Eigen::VectorXd> qdd);
   // The executed spline's point, velocity and acceleration at t (x_, xd_, xdd_) projected on its chart into q
-  // (refined to round-off except at the two ends: `refined` says which); the chart in `chart`. False when
-  // neither chart projects it.
-  bool project(double t, Eigen::Ref<Eigen::VectorXd> q, ProjectionChart& chart, bool& refined);
+  // (refined to round-off except at the two ends); the chart in `chart`. False when neither chart projects it.
+  bool project(double t, Eigen::Ref<Eigen::VectorXd> q, ProjectionChart& chart);
   // Permutes a leader/follower vector into left/right order in place (BimanualSystem::toLeftRight).
   void toLeftRight(Eigen::Ref<Eigen::VectorXd> v);
 

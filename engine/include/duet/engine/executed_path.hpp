@@ -44,10 +44,6 @@ bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped,
                        SystemWorkspace& ws, ProjectionChart& chart, double max_shift = 0.02,
                        double singular_margin = 0.0);
 
-/// Longer step (s) of the differences projectMotion takes along the motion's second-order Taylor curve (the
-/// shorter one is half of it).
-inline constexpr double kProjectionDifferenceStep = 4e-4;
-
 /// q (in/out), projected on `chart` by projectOnManifold, refined to round-off: one Gauss-Newton step of the
 /// re-solved arm (BimanualSystem::refineLift), so that nearby projections differ as smoothly as the constraint
 /// does. No allocation.
@@ -55,19 +51,17 @@ void refineProjection(const BimanualSystem& sys, const BimanualSystem* swapped, 
                       Eigen::Ref<Eigen::VectorXd> q, SystemWorkspace& ws);
 
 /// The motion of a projected point: x, xd, xdd are a point near the manifold and its velocity and acceleration,
-/// q = x projected with `chart` (projectOnManifold's result and chart), `refined` whether refineProjection was
-/// applied to it (if not, the differences use a refined copy of q). Writes the
-/// velocity and acceleration of the projected motion t -> P(x(t)) into qd and qdd: the kept arm's are xd's and
-/// xdd's; the re-solved arm's are central first and second differences of the same chart's refined re-solve
-/// along x + tau xd + tau^2/2 xdd at tau = +-h and +-h/2 (h = kProjectionDifferenceStep; four more warm
-/// re-solves), extrapolated to h -> 0 (Richardson). So qd and qdd are the derivatives of the positions a caller
-/// gets at nearby times (to about 1e-7 of the limits), not the derivatives of the spline the points were
-/// projected from. False (qd, qdd unspecified) when a re-solve fails. No allocation.
+/// q = x projected with `chart` (projectOnManifold's result and chart, refined or not). Writes the velocity and
+/// acceleration of the projected motion t -> P(x(t)) into qd and qdd: the kept arm's are xd's and xdd's, the
+/// re-solved arm's those of its lift (BimanualSystem::liftMotion of the chart's system: the kept arm's spatial
+/// twist and acceleration carried to the re-solved arm's tip, the spline's own motion of the re-solved arm in
+/// its null space). So qd and qdd are the derivatives of the positions a caller gets at nearby times, not the
+/// derivatives of the spline the points were projected from. False (qd, qdd unspecified) where the re-solved
+/// arm is singular. No allocation.
 bool projectMotion(const BimanualSystem& sys, const BimanualSystem* swapped, ProjectionChart chart,
                    const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& xd,
                    const Eigen::Ref<const Eigen::VectorXd>& xdd, const Eigen::Ref<const Eigen::VectorXd>& q,
-                   bool refined, SystemWorkspace& ws, Eigen::Ref<Eigen::VectorXd> qd,
-                   Eigen::Ref<Eigen::VectorXd> qdd);
+                   Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> qdd);
 
 /// The singular margin of the charts along the executed path (m/rad mixed, as SystemSettings): twice the
 /// planner's default state margin, so that no projected sample re-solves an arm closer than that to its
