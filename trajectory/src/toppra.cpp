@@ -8,6 +8,7 @@
 
 #include "duet/trajectory/seidel_lp.hpp"
 #include "duet/trajectory/tolerances.hpp"
+#include "lp_rows.hpp"
 
 namespace duet {
 
@@ -160,45 +161,13 @@ inline void rowLanes(const double* al, const double* be, double two_delta, int s
 struct LpRow {
   double p, q, lo, hi;
 };
-// The LP's feasibility tolerance for a row value p u + q x against a bound (solveLp2's rule): relative to the bound
-// and to the terms' magnitude mag = |p u| + |q x|, with no absolute floor, so that it scales with the row. (An
-// absolute floor made the K_{i+1} row, in units of x, tolerate violations far larger than itself under tiny
-// limits, and the stages lost feasibility.) The acceleration rows are normalized (bound 1).
-inline double rowTol(double bound, double mag) { return trajectory_tol::kLpFeasibility * (std::abs(bound) + mag); }
+using lp_rows::clipLine;
+using lp_rows::clipRow;
+using lp_rows::tolerance;
 // The acceleration rows' tolerance at |p u + q x| near their bound 1.
 constexpr double kAccelTol = 2.0 * trajectory_tol::kLpFeasibility;
 // Rows a backward stage may insert before it hands over to solveLp2 (at most 2 kMaxDof + 2 rows exist).
 constexpr int kMaxInsertions = 3 * kMaxDof + 2;
-
-/// Intersects [t_lo, t_hi] with {t : lo <= a t + b <= hi}, where a t + b is a row's value on the line (u, x) =
-/// (u0, x0) + t (du, dx), (du, dx) a unit vector, a_mag = |p| + |q| the row's size and b_mag = |p u0| + |q x0| its
-/// terms' at t = 0 (solveLp2's rule); false if the row alone is infeasible (parallel to the line relative to its
-/// size, and its value outside [lo, hi]). Updates which row bounds each side.
-inline bool clipLine(double a, double b, double a_mag, double b_mag, double lo, double hi, int row, double& t_lo,
-                     double& t_hi, int& lo_row, int& hi_row) {
-  if (std::abs(a) <= 1e-13 * a_mag) return b >= lo - rowTol(lo, b_mag) && b <= hi + rowTol(hi, b_mag);
-  const double ia = 1.0 / a;
-  double t1 = (lo - b) * ia;  // may be -inf/+inf when lo is infinite
-  double t2 = (hi - b) * ia;
-  if (a < 0.0) std::swap(t1, t2);
-  if (t1 > t_lo) {
-    t_lo = t1;
-    lo_row = row;
-  }
-  if (t2 < t_hi) {
-    t_hi = t2;
-    hi_row = row;
-  }
-  return true;
-}
-/// clipLine for the row lo <= p u + q x <= hi.
-inline bool clipRow(double p, double q, double lo, double hi, int row, double u0, double x0, double du, double dx,
-                    double& t_lo, double& t_hi, int& lo_row, int& hi_row) {
-  const double pu = p * u0;
-  const double qx = q * x0;
-  return clipLine(p * du + q * dx, pu + qx, std::abs(p) + std::abs(q), std::abs(pu) + std::abs(qx), lo, hi, row,
-                  t_lo, t_hi, lo_row, hi_row);
-}
 
 ToppraResult invalid(InvalidInputReason r, int joint = -1) {
   ToppraResult res;
@@ -489,8 +458,8 @@ ToppraResult Toppra::retime(const PathSpline& path, ToppraWorkspace& ws) const {
       const double qx = r.q * x;
       const double v = pu + qx;
       const double mag = std::abs(pu) + std::abs(qx);
-      if (v > r.hi + rowTol(r.hi, mag)) return r.hi;
-      if (v < r.lo - rowTol(r.lo, mag)) return r.lo;
+      if (v > r.hi + tolerance(r.hi, mag)) return r.hi;
+      if (v < r.lo - tolerance(r.lo, mag)) return r.lo;
       return std::numeric_limits<double>::quiet_NaN();
     };
     // One pass over every row at (u, x): the most violated acceleration row, else the K_{i+1} or midpoint row;
