@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <thread>
 
 #include "duet/engine/pipeline.hpp"
@@ -295,7 +296,13 @@ TEST_CASE("pipelines on all three setups give verified trajectories with the res
       }
       PipelineSettings s;
       s.planner.seed = static_cast<std::uint64_t>(n + 1);
-      s.planner.time_limit = 2.0 * test::kTimeScale;
+      // Budgets in work, not wall time, so that a loaded machine gets the same result: the node budget decides
+      // planning and replans, and shortcutting stops after its fruitless attempts alone.
+      s.planner.time_limit = 1e6;
+      s.planner.max_nodes = 100000;
+      s.shortcut_time_limit = std::numeric_limits<double>::infinity();
+      s.repair_time_limit = 1e6;
+      s.route.time_limit = 1e6;
       Pipeline pipe(p, s);
       const PipelineResult r = pipe.run(a, b);
       INFO(c[0] << " query " << n << ": " << to_string(r.status) << " " << r.message);
