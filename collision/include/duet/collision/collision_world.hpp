@@ -170,7 +170,7 @@ class CollisionContext {
     Eigen::Vector3d p;   // p_WS
     Eigen::Vector3d c;   // bounding-sphere centre in world
   };
-  const CollisionWorld* world_ = nullptr;
+  [[maybe_unused]] const CollisionWorld* world_ = nullptr;  // read only by the assert of the world it came from
   std::vector<Eigen::Isometry3d> X_BL_[2];
   std::vector<ShapePose> poses_;
   std::vector<Eigen::Vector3d> body_c_;  // world centre of every body's bounding sphere
