@@ -2,8 +2,8 @@
 //   BM_IkDlsWarm/<robot>: DLS warm start, seed 0.01 rad (every joint, alternating sign) from the answer.
 //   BM_IkDlsCold/<robot>: DLS with random restarts from nothing; counters success_rate, mean_iterations,
 //                         mean_restarts.
-//   BM_IkAnalytic/ur5: all 8 branches of the UR5 solver (solveAll), including the Newton polish on the URDF.
-//   BM_IkAnalyticRaw/ur5: the ideal closed form alone, all 8 branches (solveBranch computes them all).
+//   BM_IkAnalytic/ur5: all 8 branches of the UR5 solver (solveAll) on the URDF (closed form on its identified twists).
+//   BM_IkAnalyticRaw/ur5: the closed form alone, all 8 branches (solveBranch computes them all).
 //   BM_IkAnalytic/iiwa14: all 8 branches of the iiwa14 solver at one arm angle psi (solveAllBranches).
 //   BM_IkAnalyticNearest/<robot>: the IkSolver::solve of the analytic solvers (branch/psi of a seed).
 //   BM_ChartFollower/<setup>/<mode>: one sigma evaluation (follower IK from the previous follower state along a

@@ -240,3 +240,44 @@ TEST_CASE("UR5 analytic solves make no heap allocation") {
   const std::size_t allocations = scope.allocations();
   CHECK(allocations == 0);
 }
+
+TEST_CASE("the UR5 closed form on the URDF's identified twists is exact to 1e-12 without a polish") {
+  // The shipped URDF rounds pi/2 in three joint origins: the solver identifies those twists and needs no iteration.
+  const auto model = loadUr5();
+  const Ur5IkSolver solver(model);
+  CHECK_FALSE(solver.polishes());
+  CHECK(solver.geometryDeviation() <= 1e-13);
+  const DlsIkSolver dls(model);
+  const std::uint64_t seed = 3006;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> noise(-0.05, 0.05);
+  IkSolutions sols;
+  IkWorkspace ws(seed);
+  double worst = 0.0;
+  double worst_move = 0.0;
+  for (int n = 0; n < 10000; ++n) {
+    const VectorX q = randomPrincipal(rng);
+    const Eigen::Isometry3d X = model->forwardKinematics(q);
+    INFO("seed " << seed << " sample " << n);
+    // The identified DH form is the model's FK.
+    CHECK(poseError(solver.analyticFk(q), X) <= 1e-13);
+    REQUIRE(solver.solveAll(X, sols) == IkStatus::kSolved);
+    for (int i = 0; i < sols.size; ++i) {
+      const VectorX& qi = sols.q[static_cast<std::size_t>(i)];
+      const double e = poseError(model->forwardKinematics(qi), X);
+      worst = std::max(worst, e);
+      CHECK(e <= 1e-12);
+      // Already the model's solution: Newton steps on the model move it by no more than round-off allows.
+      VectorX qp = qi;
+      (void)dls.polish(X, qp, 4);
+      worst_move = std::max(worst_move, (qp - qi).cwiseAbs().maxCoeff());
+      if (std::abs(std::sin(qi[4])) > 1e-3 && std::abs(std::sin(qi[2])) > 1e-3) CHECK((qp - qi).cwiseAbs().maxCoeff() <= 1e-10);
+    }
+    VectorX s = q;
+    for (int i = 0; i < 6; ++i) s[i] += noise(rng);
+    VectorX sol;
+    if (solver.solve(X, s, ws, sol) == IkStatus::kSolved) CHECK(poseError(model->forwardKinematics(sol), X) <= 1e-12);
+  }
+  INFO("worst pose error " << worst << ", largest polish move " << worst_move);
+  CHECK(worst <= 1e-12);
+}

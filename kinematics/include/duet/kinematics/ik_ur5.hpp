@@ -13,12 +13,15 @@
 /// is still reproduced; the shoulder (wrist point at distance d4 from the base axis: both shoulder branches
 /// coincide) and the stretched / folded elbow (cos theta3 = +-1: both elbow branches coincide). Targets beyond
 /// them by more than 1e-12 (relative) are kUnreachable for that branch.
-/// Polish: the shipped URDF rounds pi/2 to 1.570796327 and carries 1e-11 m offsets, so the ideal DH solution is
-/// off by up to ~1e-9; when the model deviates from the ideal geometry by more than 1e-13 (measured at
-/// construction), every solution is polished by damped Newton steps on the model itself (DlsIkSolver::polish,
-/// typically 2 FK+Jacobian evaluations) to the DLS tolerances (1e-12 m / rad; at the singular sets, where the
-/// polish stalls, to 1e-10). Branch ids are those of the
-/// closed form.
+/// Rounded axes: the shipped URDF rounds pi/2 to 1.570796327 in three joint origins (its 1e-11 m offsets are that
+/// same rotation applied to d5 and d6), which is exactly a DH arm with alpha_1, alpha_4, alpha_5 off by ~2e-10 rad.
+/// The constructor identifies those three twists (Gauss-Newton on the FK of fixed configurations) and the closed
+/// form is derived for arbitrary alpha_1, alpha_4, alpha_5 (joints 2-4 parallel), so its solutions reproduce the
+/// model itself to round-off, with no iteration. Only where that is not enough is a solution polished by damped
+/// Newton steps on the model (DlsIkSolver::polish, to 1e-12 m / rad, or 1e-10 where it stalls at a singular set):
+/// every solution when the model deviates from the identified geometry by more than 1e-13 (polishes()), and, with
+/// tilted twists, the wrist-singular ones (|sin theta5| < 1e-8: theta6 is then only determined by the 1e-10
+/// deviations, and the free choice below is kept). Branch ids are those of the closed form.
 /// Representatives: every joint has range 4 pi (elbow 2 pi), so an angle has two representatives in range;
 /// solve() picks, per joint, the one nearest the seed; solveAll() returns the principal values in (-pi, pi].
 #include <memory>
@@ -52,8 +55,10 @@ class Ur5IkSolver final : public IkSolver {
   /// constant C; then *A_out and *C_out (if given) receive them.
   static bool matches(const RobotModel& model, const Ur5Dh& dh = {}, Eigen::Isometry3d* A_out = nullptr,
                       Eigen::Isometry3d* C_out = nullptr, double* deviation_out = nullptr);
-  /// True when solutions are polished on the model (the model deviates from the ideal DH geometry).
-  [[nodiscard]] bool polishes() const { return polish_ != nullptr; }
+  /// True when every solution is polished on the model (it deviates from the identified DH geometry by > 1e-13).
+  [[nodiscard]] bool polishes() const { return polish_all_; }
+  /// Largest FK deviation (m, rotation entries) of the model from the identified DH form on the test configurations.
+  [[nodiscard]] double geometryDeviation() const { return deviation_; }
 
   [[nodiscard]] int dof() const override { return 6; }
   [[nodiscard]] const RobotModel& model() const override { return *model_; }
@@ -75,8 +80,8 @@ class Ur5IkSolver final : public IkSolver {
   /// exists (slack 1e-9, 1e-6 when polishing). Only this first condition of the closed form is tested: the
   /// elbow's needs the whole shoulder/wrist solution, as costly as a solve.
   [[nodiscard]] bool outsideWorkspace(const Eigen::Isometry3d& X_BT_target) const override;
-  /// One branch of the ideal closed form (principal angles, not limit-checked, not polished); theta6_free is
-  /// used at the wrist singularity.
+  /// One branch of the closed form on the identified geometry (principal angles, not limit-checked, not
+  /// polished); theta6_free is used at the wrist singularity.
   [[nodiscard]] IkStatus solveBranch(const Eigen::Isometry3d& X_BT_target, int branch, double theta6_free,
                                      VectorX& q_out) const;
   /// Branch bits of a configuration (the inverse of solveBranch's branch argument).
@@ -85,15 +90,24 @@ class Ur5IkSolver final : public IkSolver {
   [[nodiscard]] Eigen::Isometry3d analyticFk(const Eigen::Ref<const VectorX>& q) const;
 
  private:
-  // All 8 branches at once (sharing the computation); valid[b] tells whether branch b reaches the target.
-  void solveBranches(const Eigen::Isometry3d& X_BT, double theta6_free, double (*q)[6], bool* valid) const;
+  // All 8 branches at once (sharing the computation); valid[b] tells whether branch b reaches the target,
+  // singular[b] whether it took the free theta6 of the wrist singularity.
+  void solveBranches(const Eigen::Isometry3d& X_BT, double theta6_free, double (*q)[6], bool* valid,
+                     bool* singular) const;
 
-  // Polishes q (in/out) when polishes(); returns kSolved when the pose is reproduced to the tolerance.
-  IkStatus finish(const Eigen::Isometry3d& X_BT, VectorX& q) const;
+  // Polishes q (in/out) when polishes(), or when it is wrist-singular on tilted twists; returns kSolved when the
+  // pose is reproduced to the tolerance.
+  IkStatus finish(const Eigen::Isometry3d& X_BT, bool singular, VectorX& q) const;
 
   std::shared_ptr<const RobotModel> model_;
   std::unique_ptr<const DlsIkSolver> polish_;
   Ur5Dh dh_;
+  double ca_[6] = {};  // cos / sin of the identified twists alpha_i
+  double sa_[6] = {};
+  bool tilted_ = false;      // alpha_1, alpha_4 or alpha_5 differ from +-pi/2
+  bool polish_all_ = false;  // the model deviates from the identified form by > 1e-13
+  bool principal_in_limits_ = false;  // every joint revolute with limits holding [-pi, pi]
+  double deviation_ = 0.0;
   Eigen::Isometry3d A_inv_;  // DH base in the model base, inverted
   Eigen::Isometry3d C_inv_;  // model tip in DH frame 6, inverted
   Eigen::Isometry3d A_;
