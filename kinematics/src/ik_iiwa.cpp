@@ -54,28 +54,79 @@ inline Eigen::Matrix3d rotY(double a) {
 
 inline double clampUnit(double x) { return std::min(1.0, std::max(-1.0, x)); }
 
-// Z-Y-Z angles (a, b, c) of R = Rz(a) Ry(b) Rz(c) with sign(b) = sign; c absorbs the round-off of a (exact
-// recomposition even at b = 0).
-inline void zyz(const Eigen::Matrix3d& R, double sign, double& a, double& b, double& c) {
-  b = std::atan2(sign * std::hypot(R(0, 2), R(1, 2)), R(2, 2));
-  a = std::atan2(sign * R(1, 2), sign * R(0, 2));
-  const double ca = std::cos(a);
-  const double sa = std::sin(a);
+// Z-Y-Z angles of R = Rz(a) Ry(b) Rz(c) for both signs of b: (a, b, c) with b >= 0 and (a2, b2, c2) = (a +- pi,
+// -b, c +- pi) with b2 <= 0 (Rz(pi) Ry(-b) Rz(pi) = Ry(b)). b from atan2 (accurate at 0); c from Rz(-a) and Ry(-b)
+// applied to R with a's and b's cosines and sines taken from the matrix entries that define them, so c absorbs the
+// round-off of a (exact recomposition even at b = 0). 3 atan2, 2 sqrt.
+inline void zyzBoth(const Eigen::Matrix3d& R, double* pos, double* neg) {
+  const double x = R(0, 2);
+  const double y = R(1, 2);
+  const double h = std::sqrt(x * x + y * y);
+  const double b = std::atan2(h, R(2, 2));
+  const double a = std::atan2(y, x);
+  double ca = 1.0;
+  double sa = 0.0;
+  if (h > 1e-150) {
+    ca = x / h;
+    sa = y / h;
+  } else {
+    ca = std::cos(a);
+    sa = std::sin(a);
+  }
+  const double nb = std::sqrt(h * h + R(2, 2) * R(2, 2));
+  const double cb = R(2, 2) / nb;
+  const double sb = h / nb;
   // N = Rz(-a) R, M = Ry(-b) N = Rz(c): c = atan2(M(1,0), M(0,0)).
   const double n00 = ca * R(0, 0) + sa * R(1, 0);
   const double n10 = -sa * R(0, 0) + ca * R(1, 0);
-  const double m00 = std::cos(b) * n00 - std::sin(b) * R(2, 0);
-  c = std::atan2(n10, m00);
+  const double m00 = cb * n00 - sb * R(2, 0);
+  const double c = std::atan2(n10, m00);
+  pos[0] = a;
+  pos[1] = b;
+  pos[2] = c;
+  neg[0] = a > 0.0 ? a - M_PI : a + M_PI;
+  neg[1] = -b;
+  neg[2] = c > 0.0 ? c - M_PI : c + M_PI;
+}
+
+// Reference shoulder rotations R_S0 = Rz(t1) Ry(t2) for the shoulder-wrist vector x and elbow angles +t4 (R0p) and
+// -t4 (R0n), given cos t4 and sin t4 >= 0: t1 = azimuth of x, t2 = atan2(rho, x_z) - atan2(v_x, v_z) with
+// v = (-d_ew sin t4, 0, d_se + d_ew cos t4) the wrist in the shoulder frame (v_x flips with t4).
+inline void referenceShoulders(const IiwaDh& dh, const Eigen::Vector3d& x, double c4, double s4, Eigen::Matrix3d& R0p,
+                               Eigen::Matrix3d& R0n) {
+  const double rho = std::sqrt(x.x() * x.x() + x.y() * x.y());
+  double c1 = 1.0;
+  double s1 = 0.0;
+  if (!(rho < kVerticalWrist)) {
+    c1 = x.x() / rho;
+    s1 = x.y() / rho;
+  }
+  const double nx = std::sqrt(rho * rho + x.z() * x.z());
+  const double cbeta = x.z() / nx;  // beta = atan2(rho, x_z)
+  const double sbeta = rho / nx;
+  const double vx = -dh.d_ew * s4;
+  const double vz = dh.d_se + dh.d_ew * c4;
+  const double nv = std::sqrt(vx * vx + vz * vz);
+  const double cgam = vz / nv;  // gamma = atan2(v_x, v_z) for +t4, -gamma for -t4
+  const double sgam = vx / nv;
+  for (int g = 0; g < 2; ++g) {
+    const double sg = g == 0 ? sgam : -sgam;
+    const double c2 = cbeta * cgam + sbeta * sg;  // cos(beta - gamma)
+    const double s2 = sbeta * cgam - cbeta * sg;  // sin(beta - gamma)
+    Eigen::Matrix3d& R = g == 0 ? R0p : R0n;
+    R << c1 * c2, -s1, c1 * s2,  //
+        s1 * c2, c1, s1 * s2,    //
+        -s2, 0.0, c2;
+  }
 }
 
 // Reference shoulder rotation R_S0 = Rz(t1) Ry(t2) for the shoulder-wrist vector x and elbow angle t4.
 inline Eigen::Matrix3d referenceShoulder(const IiwaDh& dh, const Eigen::Vector3d& x, double t4) {
-  const double rho = std::hypot(x.x(), x.y());
-  const double t1 = rho < kVerticalWrist ? 0.0 : std::atan2(x.y(), x.x());
-  const double vx = -dh.d_ew * std::sin(t4);
-  const double vz = dh.d_se + dh.d_ew * std::cos(t4);
-  const double t2 = std::atan2(rho, x.z()) - std::atan2(vx, vz);
-  return rotZ(t1) * rotY(t2);
+  Eigen::Matrix3d R0p;
+  Eigen::Matrix3d R0n;
+  const double s4 = std::sin(t4);
+  referenceShoulders(dh, x, std::cos(t4), std::abs(s4), R0p, R0n);
+  return s4 >= 0.0 ? R0p : R0n;
 }
 
 }  // namespace
@@ -132,11 +183,13 @@ void IiwaIkSolver::prepare(const Eigen::Isometry3d& X_BT, Prepared& p) const {
   p.reachable = std::abs(p.c4) <= 1.0 + slack && L > 0.0;
   if (!p.reachable) return;
   p.u = x / L;
-  const double t4 = std::acos(clampUnit(p.c4));
+  const double c4 = clampUnit(p.c4);
+  const double t4 = std::acos(c4);
   p.t4[0] = t4;
   p.t4[1] = -t4;
-  p.R0[0] = referenceShoulder(dh_, x, t4);
-  p.R0[1] = referenceShoulder(dh_, x, -t4);
+  p.cos4 = c4;
+  p.sin4 = std::sqrt(std::max(0.0, 1.0 - c4 * c4));
+  referenceShoulders(dh_, x, c4, p.sin4, p.R0[0], p.R0[1]);
 }
 
 void IiwaIkSolver::solveBranches(const Prepared& p, double psi, double (*q)[7]) const {
@@ -145,14 +198,14 @@ void IiwaIkSolver::solveBranches(const Prepared& p, double psi, double (*q)[7]) 
     const Eigen::Matrix3d RS = Rpsi * p.R0[g4];
     const double t4 = p.t4[g4];
     // R_W = Rz5 Ry6 Rz7 = (R_S Ry(-t4))^T R07 = Ry(t4) R_S^T R07.
-    const Eigen::Matrix3d RW = rotY(t4) * (RS.transpose() * p.R07);
+    const double s4 = g4 == 0 ? p.sin4 : -p.sin4;
+    Eigen::Matrix3d Ry4;
+    Ry4 << p.cos4, 0.0, s4, 0.0, 1.0, 0.0, -s4, 0.0, p.cos4;
+    const Eigen::Matrix3d RW = Ry4 * (RS.transpose() * p.R07);
     double sh[2][3];
     double wr[2][3];
-    for (int g = 0; g < 2; ++g) {
-      const double sign = g == 0 ? 1.0 : -1.0;
-      zyz(RS, sign, sh[g][0], sh[g][1], sh[g][2]);
-      zyz(RW, sign, wr[g][0], wr[g][1], wr[g][2]);
-    }
+    zyzBoth(RS, sh[0], sh[1]);
+    zyzBoth(RW, wr[0], wr[1]);
     for (int g2 = 0; g2 < 2; ++g2) {
       for (int g6 = 0; g6 < 2; ++g6) {
         double* qb = q[g2 * kGc2Bit + g4 * kGc4Bit + g6 * kGc6Bit];

@@ -275,3 +275,43 @@ TEST_CASE("iiwa analytic solves make no heap allocation and the factory picks th
   const std::size_t allocations = scope.allocations();
   CHECK(allocations == 0);
 }
+
+TEST_CASE("iiwa solutions at any arm angle reproduce the pose to 1e-12, and the two GC2 / GC6 signs are one rotation") {
+  // Laws of the shared Z-Y-Z extraction: the negative-sign triple (a +- pi, -b, c +- pi) is as exact as the positive
+  // one, on every branch, including targets with q2 = 0 or q6 = 0 (only a sum determined).
+  const auto model = loadIiwa();
+  const IiwaIkSolver solver(model);
+  const std::uint64_t seed = 4007;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> psi_dist(-M_PI, M_PI);
+  IkSolutions sols;
+  double worst = 0.0;
+  int returned = 0;
+  for (int n = 0; n < 10000; ++n) {
+    VectorX q = randomConfiguration(*model, rng, 0.0);
+    if (n % 10 == 0) q[1] = 0.0;
+    if (n % 10 == 1) q[5] = 0.0;
+    const Eigen::Isometry3d X = model->forwardKinematics(q);
+    const double psi = psi_dist(rng);
+    INFO("seed " << seed << " sample " << n);
+    const IkStatus st = solver.solveAllBranches(X, psi, sols);
+    CHECK((st == IkStatus::kSolved || st == IkStatus::kJointLimits));
+    for (int i = 0; i < sols.size; ++i) {
+      const VectorX& qi = sols.q[static_cast<std::size_t>(i)];
+      const double e = poseError(model->forwardKinematics(qi), X);
+      worst = std::max(worst, e);
+      CHECK(e <= 1e-12);
+      CHECK(model->withinLimits(qi));
+      // The arm angle and branch of the solution are the ones asked for (away from the singular sets).
+      if (regular(*model, qi)) {
+        const PsiBranch pb = solver.psiAndBranchOf(qi);
+        CHECK(std::abs(wrapToPi(pb.psi - psi)) <= 1e-7);
+        CHECK(pb.branch == sols.branch[static_cast<std::size_t>(i)]);
+      }
+      ++returned;
+    }
+  }
+  INFO("worst pose error " << worst << " over " << returned << " solutions");
+  CHECK(returned > 20000);
+  CHECK(worst <= 1e-12);
+}

@@ -106,6 +106,8 @@ class IiwaIkSolver final : public IkSolver {
     bool reachable = false;
     Eigen::Matrix3d R0[2];  // reference shoulder rotation for GC4 = +1 (index 0) and -1 (index 1)
     double t4[2] = {0.0, 0.0};
+    double cos4 = 1.0;  // cos t4, sin |t4|
+    double sin4 = 0.0;
   };
   void prepare(const Eigen::Isometry3d& X_BT, Prepared& p) const;
   // All 8 branches at psi (no limit check); q[b] for branch b.
