@@ -139,6 +139,30 @@ bool blockDistances(const double* coords, const double* qn, const double* w2, co
   return true;
 }
 
+// What a search visited: NoCount (every query; its calls compile to nothing) or Count (nearest(q, stats)).
+struct NoCount {
+  void wide(std::uint32_t /*slots*/, int /*rows*/) {}
+  void leaf(int /*rows*/) {}
+  void exact() {}
+  void pushes(std::uint32_t /*n*/) {}
+  void popPruned() {}
+};
+struct Count {
+  KdTree::QueryStats* stats;
+  void wide(std::uint32_t slots, int rows) {
+    ++stats->wide_steps;
+    stats->wide_slots += slots;
+    stats->wide_rows += static_cast<std::uint64_t>(rows);
+  }
+  void leaf(int rows) {
+    ++stats->leaves;
+    stats->leaf_rows += static_cast<std::uint64_t>(rows);
+  }
+  void exact() { ++stats->exact_checks; }
+  void pushes(std::uint32_t n) { stats->pushes += n; }
+  void popPruned() { ++stats->pops_pruned; }
+};
+
 // Weights and periods of a metric, zero / +inf padded to kMaxDof.
 void metricArrays(const WeightedWrappedMetric& m, double* w2, double* period) {
   for (int j = 0; j < kMaxDof; ++j) {
@@ -926,8 +950,9 @@ struct KdTree::Search {
     struct Context {};
     static Context context(const KdTree& /*t*/, const FloatQuery& /*fq*/) { return {}; }
     static std::uint32_t wideBounds(const KdTree& t, const Context& /*ctx*/, const Wide& w, const FloatQuery& fq,
-                                    float thr, float* wb) {
+                                    float thr, float* wb, int& rows) {
       t.wideBounds(w, fq, wb);
+      rows = t.dim_;
       std::uint32_t mask = 0;
       for (std::uint32_t s = 0; s < w.slots; ++s) mask |= static_cast<std::uint32_t>(!(wb[s] > thr)) << s;
       return mask;
@@ -956,8 +981,10 @@ struct KdTree::Search {
       return w.child[static_cast<std::size_t>(best)];
     }
     static std::uint32_t leafBounds(const KdTree& t, const LeafBlock& block, std::uint32_t count,
-                                    const FloatQuery& fq, float thr, float* lb) {
+                                    const FloatQuery& fq, float thr, float* lb, int& rows) {
+      rows = t.dim_ / 2;
       if (!t.leafBounds(block, fq, thr, lb)) return 0;
+      rows = t.dim_;
       std::uint32_t mask = 0;
       for (std::uint32_t s = 0; s < count; ++s) mask |= static_cast<std::uint32_t>(!(lb[s] > thr)) << s;
       return mask;
@@ -972,7 +999,8 @@ struct KdTree::Search {
     DUET_KD_AVX512_TARGET static Context context(const KdTree& /*t*/, const FloatQuery& /*fq*/) { return {}; }
     // The float pass of wideBounds on 16 slots at once (one register per frontier row), two accumulators.
     DUET_KD_AVX512_TARGET static std::uint32_t wideBounds(const KdTree& t, const Context& /*ctx*/, const Wide& w,
-                                                          const FloatQuery& fq, float thr, float* wb) {
+                                                          const FloatQuery& fq, float thr, float* wb, int& rows) {
+      rows = t.dim_;
       static_assert(kWideSlots == 16, "the AVX-512 wide kernel holds one frontier row per register");
       const __m512 zero = _mm512_setzero_ps();
       __m512 acc0 = zero;
@@ -1037,7 +1065,7 @@ struct KdTree::Search {
     }
     DUET_KD_AVX512_TARGET static std::uint32_t leafBounds(const KdTree& t, const LeafBlock& block,
                                                           std::uint32_t count, const FloatQuery& fq, float thr,
-                                                          float* lb) {
+                                                          float* lb, int& rows) {
       // kLeafCapacity / 16 independent 16-lane accumulators (one per group of slots).
       constexpr int kGroups = kLeafCapacity / 16;
       static_assert(kLeafCapacity % 16 == 0 && kLeafCapacity <= 32, "the AVX-512 leaf kernel needs 16 or 32 slots");
@@ -1046,6 +1074,7 @@ struct KdTree::Search {
       __m512 acc[kGroups];  // NOLINT(*-avoid-c-arrays): std::array drops the vector type's attributes
       for (int g = 0; g < kGroups; ++g) acc[g] = zero;
       const int half = t.dim_ / 2;
+      rows = half;
       for (int j = 0; j < t.dim_; ++j) {
         if (j == half && below(acc, kGroups, limit) == 0) return 0;
         const auto u = static_cast<std::size_t>(j);
@@ -1063,6 +1092,7 @@ struct KdTree::Search {
           a = _mm512_add_ps(a, _mm512_mul_ps(wj, _mm512_mul_ps(e, e)));
         }
       }
+      rows = t.dim_;
       for (int g = 0; g < kGroups; ++g) _mm512_storeu_ps(lb + 16 * g, acc[g]);
       const std::uint32_t slots = count >= 32U ? 0xFFFFFFFFU : (1U << count) - 1U;
       return below(acc, kGroups, limit) & slots;
@@ -1098,8 +1128,8 @@ struct KdTree::Search {
   // <= thr; popped entries are re-checked against the current thr. At a leaf the float slot bounds select the
   // points that get an exact distance. Correctness never depends on the order: a node is skipped only when its
   // float bound exceeds thr.
-  template <class Kernel, class ResultSet>
-  DUET_KD_ALWAYS_INLINE static void run(const KdTree& t, const double* qn, ResultSet& results) {
+  template <class Kernel, class ResultSet, class Counter>
+  DUET_KD_ALWAYS_INLINE static void run(const KdTree& t, const double* qn, ResultSet& results, Counter& counter) {
     FloatQuery fq;
     t.prepareQuery(qn, fq);
     float thr = t.threshold(results.worst(), fq);
@@ -1117,14 +1147,17 @@ struct KdTree::Search {
         const Wide& w = t.wides_[n.wide];
         std::array<float, kWideSlots> wb;
         std::uint32_t mask = 0;
+        int rows = 0;
         if (fq.usable) {
-          mask = Kernel::wideBounds(t, ctx, w, fq, thr, wb.data());
+          mask = Kernel::wideBounds(t, ctx, w, fq, thr, wb.data(), rows);
         } else {
           wb.fill(0.0F);
           mask = (1U << w.slots) - 1U;  // slots <= kWideSlots = 16
         }
+        counter.wide(w.slots, rows);
         if (mask != 0) {
           require(sp + kWideSlots <= kStack, "depth bound exceeded on query");
+          counter.pushes(static_cast<std::uint32_t>(std::popcount(mask)) - 1U);
           id = Kernel::widePick(wb.data(), mask, w, stack_node.data(), stack_bound.data(), sp);
           continue;
         }
@@ -1132,16 +1165,19 @@ struct KdTree::Search {
         const LeafBlock& b = t.blocks_[n.block];
         std::array<float, kLeafCapacity> lb;
         std::uint32_t mask = 0;
+        int rows = 0;
         if (fq.usable) {
-          mask = Kernel::leafBounds(t, b, n.count, fq, thr, lb.data());
+          mask = Kernel::leafBounds(t, b, n.count, fq, thr, lb.data(), rows);
         } else {
           lb.fill(0.0F);
           mask = n.count >= 32U ? 0xFFFFFFFFU : (1U << n.count) - 1U;  // count <= kLeafCapacity <= 32
         }
+        counter.leaf(rows);
         for (; mask != 0; mask &= mask - 1U) {
           const auto s = static_cast<std::size_t>(std::countr_zero(mask));
           if (lb[s] > thr) continue;  // thr shrinks as results improve
           const std::uint32_t i = b.index[s];
+          counter.exact();
           const double d2 = Kernel::exact(t, i, qn);
           if (d2 <= results.worst() && d2 < kInf) {
             results.offer(i, d2);
@@ -1157,33 +1193,34 @@ struct KdTree::Search {
           more = true;
           break;
         }
+        counter.popPruned();
       }
       if (!more) return;
     }
   }
 
-  template <class ResultSet>
-  static void portable(const KdTree& t, const double* qn, ResultSet& results) {
-    run<Portable>(t, qn, results);
+  template <class ResultSet, class Counter>
+  static void portable(const KdTree& t, const double* qn, ResultSet& results, Counter& counter) {
+    run<Portable>(t, qn, results, counter);
   }
 #if DUET_KD_AVX512
-  template <class ResultSet>
-  DUET_KD_AVX512_TARGET static void avx512(const KdTree& t, const double* qn, ResultSet& results) {
-    run<Avx512>(t, qn, results);
+  template <class ResultSet, class Counter>
+  DUET_KD_AVX512_TARGET static void avx512(const KdTree& t, const double* qn, ResultSet& results, Counter& counter) {
+    run<Avx512>(t, qn, results, counter);
   }
 #endif
 };
 
-template <class ResultSet>
-void KdTree::search(const double* qn, ResultSet& results) const {
+template <class ResultSet, class Counter>
+void KdTree::search(const double* qn, ResultSet& results, Counter& counter) const {
   if (root_ == kNone) return;
 #if DUET_KD_AVX512
   if (kernel_ == NeighborKernel::kAvx512) {
-    Search::avx512(*this, qn, results);
+    Search::avx512(*this, qn, results, counter);
     return;
   }
 #endif
-  Search::portable(*this, qn, results);
+  Search::portable(*this, qn, results, counter);
 }
 
 Neighbor KdTree::nearest(const Eigen::Ref<const Eigen::VectorXd>& q) const {
@@ -1191,7 +1228,19 @@ Neighbor KdTree::nearest(const Eigen::Ref<const Eigen::VectorXd>& q) const {
   std::array<double, kMaxDof> qn;
   normalise(q.data(), qn.data());
   NearestSet set;
-  search(qn.data(), set);
+  NoCount counter;
+  search(qn.data(), set, counter);
+  return {set.index, std::sqrt(set.best)};
+}
+
+Neighbor KdTree::nearest(const Eigen::Ref<const Eigen::VectorXd>& q, QueryStats& stats) const {
+  checkPoint(q, "nearest", false);
+  std::array<double, kMaxDof> qn;
+  normalise(q.data(), qn.data());
+  NearestSet set;
+  Count counter{&stats};
+  ++stats.queries;
+  search(qn.data(), set, counter);
   return {set.index, std::sqrt(set.best)};
 }
 
@@ -1204,7 +1253,8 @@ void KdTree::kNearest(const Eigen::Ref<const Eigen::VectorXd>& q, int k, std::ve
   std::array<double, kMaxDof> qn;
   normalise(q.data(), qn.data());
   KNearestSet set{&out, kk};
-  search(qn.data(), set);
+  NoCount counter;
+  search(qn.data(), set, counter);
   set.finish();
 }
 
@@ -1214,7 +1264,8 @@ void KdTree::radius(const Eigen::Ref<const Eigen::VectorXd>& q, double r, std::v
   std::array<double, kMaxDof> qn;
   normalise(q.data(), qn.data());
   RadiusSet set{&out, radiusBound(r)};
-  search(qn.data(), set);
+  NoCount counter;
+  search(qn.data(), set, counter);
   set.finish();
 }
 

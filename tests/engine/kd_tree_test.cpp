@@ -503,6 +503,52 @@ TEST_CASE("the query kernel is selectable where available, the portable one alwa
   }
 }
 
+TEST_CASE("the counting query returns the plain query's answer bit for bit, and its counts are consistent",
+          "[engine][kd_tree]") {
+  std::mt19937_64 rng(43);
+  for (const int dim : {6, 14}) {
+    CAPTURE(dim);
+    const WeightedWrappedMetric m = makeMetric({dim, true, true}, rng);
+    KdTree t(m);
+    LinearScan scan(m);
+    PointSource source(dim, rng);
+    for (int i = 0; i < 3000; ++i) {
+      const Eigen::VectorXd p = source.next();
+      t.insert(p);
+      scan.insert(p);
+      if (i % 3 != 0) continue;
+      const Eigen::VectorXd q = source.next();
+      for (const NeighborKernel kernel : availableKernels()) {
+        CAPTURE(duet::to_string(kernel), i);
+        t.setKernel(kernel);
+        KdTree::QueryStats s;
+        const Neighbor a = t.nearest(q);
+        const Neighbor b = t.nearest(q, s);
+        const Neighbor c = scan.nearest(q);
+        REQUIRE(a.index == b.index);
+        REQUIRE(a.distance == b.distance);
+        REQUIRE(b.index == c.index);
+        REQUIRE(b.distance == c.distance);
+        REQUIRE(s.queries == 1);
+        REQUIRE(s.exact_checks >= 1);  // the answer's distance was computed
+        REQUIRE(s.leaves >= 1);
+        REQUIRE(s.wide_slots <= static_cast<std::uint64_t>(KdTree::kWideSlots) * s.wide_steps);
+        REQUIRE(s.wide_rows <= static_cast<std::uint64_t>(dim) * s.wide_steps);
+        REQUIRE(s.leaf_rows >= static_cast<std::uint64_t>(dim / 2) * s.leaves);
+        REQUIRE(s.leaf_rows <= static_cast<std::uint64_t>(dim) * s.leaves);
+        REQUIRE(s.exact_checks <= static_cast<std::uint64_t>(KdTree::kLeafCapacity) * s.leaves);
+        REQUIRE(s.pops_pruned <= s.pushes);
+        if (t.size() <= static_cast<std::size_t>(KdTree::kLeafCapacity)) {
+          REQUIRE(s.wide_steps == 0);
+          REQUIRE(s.leaves == 1);
+        } else {
+          REQUIRE(s.wide_steps >= 1);  // the root is a wide node
+        }
+      }
+    }
+  }
+}
+
 TEST_CASE("points of the wrong size or with non-finite coordinates are rejected", "[engine][kd_tree]") {
   const WeightedWrappedMetric m(8);
   KdTree tree(m);

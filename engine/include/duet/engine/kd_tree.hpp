@@ -166,6 +166,22 @@ class KdTree {
   /// The stored point nearest to q; {kNoNeighbor, +inf} if empty. Exact; ties: the lowest index wins (the same
   /// index and distance, bit for bit, as LinearScan::nearest). No allocation.
   [[nodiscard]] Neighbor nearest(const Eigen::Ref<const Eigen::VectorXd>& q) const;
+
+  /// What one or more queries visited (summed over the queries of nearest(q, stats)); for benchmarks and tests.
+  struct QueryStats {
+    std::uint64_t queries = 0;
+    std::uint64_t wide_steps = 0;     ///< wide nodes whose frontier boxes were bounded
+    std::uint64_t wide_slots = 0;     ///< frontier slots in those wide nodes (the boxes bounded)
+    std::uint64_t wide_rows = 0;      ///< dimension rows of frontier boxes read (each 2 x 64 bytes)
+    std::uint64_t leaves = 0;         ///< leaves whose slots were bounded
+    std::uint64_t leaf_rows = 0;      ///< dimension rows of leaf slots read (each 64 bytes)
+    std::uint64_t exact_checks = 0;   ///< exact double distances computed
+    std::uint64_t pushes = 0;         ///< frontier nodes pushed for later
+    std::uint64_t pops_pruned = 0;    ///< pushed nodes dropped when popped (their bound no longer beats the best)
+  };
+  /// As nearest(q) (the same answer, bit for bit), adding to `stats` what the search visited. A separate
+  /// instantiation of the search: nearest(q) does not count.
+  [[nodiscard]] Neighbor nearest(const Eigen::Ref<const Eigen::VectorXd>& q, QueryStats& stats) const;
   /// The min(k, size()) nearest points, ascending by (distance, index), into `out` (cleared first; allocates
   /// only if out.capacity() < k). Exact; ties at the k-th distance keep the lowest indices (as LinearScan). k < 0
   /// is treated as 0.
@@ -252,8 +268,8 @@ class KdTree {
   [[nodiscard]] const double* normalisedPoint(std::uint32_t index) const {
     return normalised_.data() + static_cast<std::size_t>(index) * static_cast<std::size_t>(dim_);
   }
-  template <class ResultSet>
-  void search(const double* qn, ResultSet& results) const;
+  template <class ResultSet, class Counter>
+  void search(const double* qn, ResultSet& results, Counter& counter) const;
   struct Search;  // the search loop and its kernels (kd_tree.cpp)
 
   WeightedWrappedMetric metric_;
