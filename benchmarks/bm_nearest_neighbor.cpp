@@ -271,6 +271,49 @@ void runQueries(benchmark::State& state, bool manifold) {
   state.counters["tree_size"] = static_cast<double>(n);
 }
 
+// Where a k-d tree query's time goes, on the planner trees: per query, the wide nodes stepped through (and their
+// frontier slots), leaves scanned, exact distances, pushes and pushed nodes dropped when popped, and the bytes of
+// boxes, leaf rows and stored points read (counted by the instrumented search, nearest(q, stats): the same answers;
+// its time is not the plain query's).
+void BM_NearestNeighborVisits(benchmark::State& state) {
+  const int dim = static_cast<int>(state.range(0));
+  const auto n = static_cast<std::size_t>(state.range(1));
+  const PlannerBuilt<KdTree>& b = plannerBuilt<KdTree>(dim, n);
+  const std::vector<Eigen::VectorXd>& queries = b.data->queries;
+  KdTree::QueryStats stats;
+  std::size_t q = 0;
+  for (auto _ : state) {
+    const duet::Neighbor nn = b.index->nearest(queries[q], stats);
+    benchmark::DoNotOptimize(nn);
+    q = (q + 1) % queries.size();
+  }
+  const auto per = [&](std::uint64_t x) { return static_cast<double>(x) / static_cast<double>(stats.queries); };
+  state.counters["wide_steps"] = per(stats.wide_steps);
+  state.counters["wide_slots"] = per(stats.wide_slots);
+  state.counters["leaves"] = per(stats.leaves);
+  state.counters["exact"] = per(stats.exact_checks);
+  state.counters["pushes"] = per(stats.pushes);
+  state.counters["pops_pruned"] = per(stats.pops_pruned);
+  state.counters["kB_read"] = per(stats.wide_rows * 2 * 64 + stats.leaf_rows * 64 +
+                                  stats.exact_checks * static_cast<std::uint64_t>(dim) * 8) / 1000.0;
+}
+
+// The same queries, each repeated 64 times in a row: the nodes it visits are cache-hot and its branches trained, so
+// this is about the compute cost of the visits alone (compare BM_NearestNeighbor: the rest is memory and branch
+// misses).
+void BM_NearestNeighborRepeat(benchmark::State& state) {
+  const int dim = static_cast<int>(state.range(0));
+  const auto n = static_cast<std::size_t>(state.range(1));
+  const PlannerBuilt<KdTree>& b = plannerBuilt<KdTree>(dim, n);
+  const std::vector<Eigen::VectorXd>& queries = b.data->queries;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const duet::Neighbor nn = b.index->nearest(queries[(i / 64) % queries.size()]);
+    benchmark::DoNotOptimize(nn);
+    ++i;
+  }
+}
+
 void BM_NearestNeighbor(benchmark::State& state) { runPlannerQueries<KdTree>(state); }
 void BM_NearestNeighborLinear(benchmark::State& state) { runPlannerQueries<LinearScan>(state); }
 void BM_NearestNeighborSynthetic(benchmark::State& state) { runQueries<KdTree>(state, true); }
@@ -322,6 +365,8 @@ void plannerSizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_NearestNeighbor)->Apply(plannerSizes);
 BENCHMARK(BM_NearestNeighborLinear)->Apply(plannerSizes);
+BENCHMARK(BM_NearestNeighborVisits)->Apply(plannerSizes);
+BENCHMARK(BM_NearestNeighborRepeat)->Apply(plannerSizes);
 BENCHMARK(BM_NearestNeighborSynthetic)->Apply(sizes);
 BENCHMARK(BM_NearestNeighborSyntheticLinear)->Apply(sizes);
 BENCHMARK(BM_NearestNeighborUniform)->Apply(sizes);
