@@ -120,8 +120,8 @@ class BimanualSystem {
   /// target the follower's closed form proves unreachable (IkSolver::outsideWorkspace) fails with no solve.
   /// One Gauss-Newton step (minimum-norm, damped only against round-off) of q_F (in/out) towards
   /// followerTipTarget(q_L): a solution lift() accepted at its tolerance (1e-12) lands within round-off of the
-  /// constraint, so that nearby re-solves differ as smoothly as the constraint does (their differences are
-  /// derivatives). q_F unchanged when the step is not finite. No allocation.
+  /// constraint, so that nearby re-solves differ as smoothly as the constraint does (the exported positions'
+  /// finite differences match liftMotion's derivatives). q_F unchanged when the step is not finite. No allocation.
   void refineLift(const Eigen::Ref<const VectorX>& q_L, VectorX& q_F, SystemWorkspace& ws) const;
   [[nodiscard]] IkStatus liftStep(const Eigen::Ref<const VectorX>& q_L, const Eigen::Ref<const VectorX>& seed_F,
                                   SystemWorkspace& ws, VectorX& q_F) const;
