@@ -113,7 +113,7 @@ bool ExecutableTrajectory::project(double t, Eigen::Ref<Eigen::VectorXd> q, Proj
     chart = charts_[std::min(static_cast<std::size_t>(segment), charts_.size() - 1)];
   }
   q = x_;
-  if (!projectOnManifold(*sys_, swapped_.get(), q, *ws_, chart)) return false;
+  if (!projectOnChart(*sys_, swapped_.get(), q, *ws_, chart)) return false;
   // The ends stay the path's end states as the re-solve leaves them (the robot's readings as given stay bit for
   // bit); every other point is refined to round-off.
   if (tau > 0.0 && tau < traj_.duration()) refineProjection(*sys_, swapped_.get(), chart, q, *ws_);

@@ -64,6 +64,20 @@ bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped,
   return true;
 }
 
+bool projectOnChart(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
+                    SystemWorkspace& ws, ProjectionChart& chart, double max_shift) {
+  VectorX part;
+  if (resolve(sys, swapped, q, chart, ws, part) <= max_shift) {
+    apply(sys, chart, part, q);
+    return true;
+  }
+  const ProjectionChart other = otherChart(chart);
+  if (!(resolve(sys, swapped, q, other, ws, part) <= max_shift)) return false;
+  chart = other;
+  apply(sys, chart, part, q);
+  return true;
+}
+
 void refineProjection(const BimanualSystem& sys, const BimanualSystem* swapped, ProjectionChart chart,
                       Eigen::Ref<Eigen::VectorXd> q, SystemWorkspace& ws) {
   const int nL = sys.leaderDof(), nF = sys.followerDof();
@@ -179,7 +193,55 @@ ExecutedPathReport buildExecutedPath(const BimanualSystem& sys, const BimanualSy
     points.col(i) = q;
     ++rep.samples;
   }
-  const PathStatus st = out.build(points);
+  PathStatus st = out.build(points);
+  // The motion executed between two knots is the projection of the spline there, on the knot's chart. Near the
+  // singular set of the arm it re-solves, the spline's tiny deviation from the constraint comes back amplified,
+  // so the projected motion is no longer the spline the retimer bounds. Where the midpoint's correction is above
+  // kExecutedMidpointCorrection the projected midpoint becomes a knot, until none is (each halving cuts the
+  // cubic's deviation by about 16).
+  for (int round = 0; st == PathStatus::kOk && round < kExecutedRefinementRounds; ++round) {
+    const auto ks = out.knots();
+    if (ks.size() != static_cast<std::size_t>(points.cols()) || rep.charts.size() != ks.size()) break;
+    Eigen::VectorXd x(n);
+    std::vector<std::pair<Eigen::Index, ProjectionChart>> split;
+    std::vector<Eigen::VectorXd> mids;
+    for (std::size_t k = 0; k + 1 < ks.size(); ++k) {
+      if (ks[k + 1] - ks[k] < 2.0 * kExecutedMinKnotSpacing) continue;
+      out.position(0.5 * (ks[k] + ks[k + 1]), x);
+      Eigen::VectorXd qm = x;
+      ProjectionChart c = rep.charts[k];
+      if (projectOnChart(sys, swapped, qm, ws, c, max_shift) &&
+          (qm - x).cwiseAbs().maxCoeff() <= kExecutedMidpointCorrection)
+        continue;
+      // The new knot is projected as the resampled points were (its chart may leave a singular arm).
+      qm = x;
+      c = rep.charts[k];
+      if (!projectOnManifold(sys, swapped, qm, ws, c, max_shift, kExecutedSingularMargin))
+        continue;  // nothing better to insert; the acceptance judges the samples there
+      split.emplace_back(static_cast<Eigen::Index>(k), c);
+      mids.push_back(qm);
+    }
+    if (split.empty()) break;
+    Eigen::MatrixXd refined(n, points.cols() + static_cast<Eigen::Index>(split.size()));
+    std::vector<ProjectionChart> charts;
+    charts.reserve(static_cast<std::size_t>(refined.cols()));
+    Eigen::Index col = 0;
+    std::size_t next = 0;
+    for (Eigen::Index k = 0; k < points.cols(); ++k) {
+      refined.col(col++) = points.col(k);
+      charts.push_back(rep.charts[static_cast<std::size_t>(k)]);
+      if (next < split.size() && split[next].first == k) {
+        refined.col(col++) = mids[next];
+        charts.push_back(split[next].second);
+        ++next;
+      }
+    }
+    points = std::move(refined);
+    rep.charts = std::move(charts);
+    rep.samples = static_cast<int>(points.cols());
+    rep.refined_knots += static_cast<int>(split.size());
+    st = out.build(points);
+  }
   if (st != PathStatus::kOk) {
     rep.failure = ExecutedPathFailure::kSpline;
     rep.message = std::string("executed path spline: ") + to_string(st);

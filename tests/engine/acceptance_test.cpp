@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <random>
 #include <thread>
 
 #include "duet/engine/acceptance.hpp"
@@ -245,6 +246,45 @@ TEST_CASE("the executed path runs through the planner's states bit for bit and t
     exec.position(exec.length(), q);
     REQUIRE(q == plan.path.back());
   }
+}
+
+TEST_CASE("between the knots of the executed path, its chart moves the spline by at most ten times the midpoint "
+          "tolerance, on long UR5 and Gen3 paths with their singular passages") {
+  const char* platform = GENERATE("ur5", "kinova_gen3");
+  const Problem p = loadSetup(std::string("dual_") + (std::string(platform) == "ur5" ? "ur5" : "gen3"),
+                              std::string(platform) == "ur5" ? "ur5_sparse" : "gen3_sparse");
+  const BimanualSystem& sys = *p.system;
+  const auto swapped = makeRoleSwapped(sys);
+  SystemWorkspace ws(sys.world());
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const auto paths = duet::test::rawPaths(p, platform, 6, 31);
+  REQUIRE(paths.size() >= 4);
+  double worst = 0.0;
+  int refined = 0;
+  for (const auto& path : paths) {
+    Eigen::MatrixXd W(sys.dof(), static_cast<Eigen::Index>(path.size()));
+    for (std::size_t k = 0; k < path.size(); ++k) W.col(static_cast<Eigen::Index>(k)) = path[k];
+    PathSpline exec;
+    const ExecutedPathReport rep = buildExecutedPath(sys, swapped.get(), W, 0.02, ws, exec);
+    REQUIRE(rep.ok());
+    refined += rep.refined_knots;
+    const auto knots = exec.knots();
+    REQUIRE(rep.charts.size() == knots.size());
+    VectorX x(sys.dof());
+    for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
+      for (int i = 0; i < 3; ++i) {  // anywhere in the segment, not only at the midpoints the builder tests
+        exec.position(knots[k] + (knots[k + 1] - knots[k]) * unit(rng), x);
+        VectorX q = x;
+        ProjectionChart chart = rep.charts[k];
+        REQUIRE(projectOnChart(sys, swapped.get(), q, ws, chart));
+        REQUIRE(chart == rep.charts[k]);
+        worst = std::max(worst, (q - x).cwiseAbs().maxCoeff());
+      }
+    }
+  }
+  INFO(platform << ": " << paths.size() << " paths, " << refined << " knots added, worst correction " << worst);
+  CHECK(worst <= 10.0 * kExecutedMidpointCorrection);
 }
 
 TEST_CASE("the same query and seed give bitwise the same trajectory on an idle and on a loaded machine") {

@@ -12,8 +12,9 @@
 /// (O(log K)), one evaluation of a cubic of 2n joints, one re-solve of one arm by warm IK (the damped least
 /// squares corrector's bounded iterations) followed by one Gauss-Newton step (FK + Jacobian + a 6x6 Cholesky
 /// solve), and for the derivatives two spatial Jacobians (one per arm), the re-solved arm's pseudo-inverse
-/// (one 6x6 Cholesky factor) and O(n) twist brackets (BimanualSystem::liftMotion). The re-solve tries the other chart only where the first correction is large
-/// (near the re-solved arm's singular set, see projectOnManifold). `samplePositions` does the re-solve alone.
+/// (one 6x6 Cholesky factor) and O(n) twist brackets (BimanualSystem::liftMotion). The re-solve keeps the
+/// stretch's chart (projectOnChart) and tries the other one only where it fails: a switch between two samples
+/// would add the charts' difference as a step. `samplePositions` does the re-solve alone.
 /// docs/engine.md "Executable trajectory" has the measured figures.
 ///
 /// Thread-safety: one object is one thread's (sampling uses its own IK workspace); copies are independent

@@ -44,6 +44,14 @@ bool projectOnManifold(const BimanualSystem& sys, const BimanualSystem* swapped,
                        SystemWorkspace& ws, ProjectionChart& chart, double max_shift = 0.02,
                        double singular_margin = 0.0);
 
+/// Puts q on the manifold by re-solving the arm of `chart` (warm, seeded by q's own values), whatever the size of
+/// the correction: along a segment of the executed path the chart is fixed, so that the projected motion is as
+/// smooth as the path (a switch between two samples would add the two charts' difference as a step). Only where
+/// that re-solve fails or moves q by more than `max_shift` (a branch change) is the other chart used (`chart`
+/// updated). False when both fail (q unchanged). No allocation.
+bool projectOnChart(const BimanualSystem& sys, const BimanualSystem* swapped, Eigen::Ref<Eigen::VectorXd> q,
+                    SystemWorkspace& ws, ProjectionChart& chart, double max_shift = 0.02);
+
 /// q (in/out), projected on `chart` by projectOnManifold, refined to round-off: one Gauss-Newton step of the
 /// re-solved arm (BimanualSystem::refineLift), so that nearby projections differ as smoothly as the constraint
 /// does. No allocation.
@@ -68,6 +76,15 @@ bool projectMotion(const BimanualSystem& sys, const BimanualSystem* swapped, Pro
 /// singular set while the other arm is regular.
 inline constexpr double kExecutedSingularMargin = 0.01;
 
+/// Largest correction (rad, inf norm) the projection of the executed spline may make at the midpoint between
+/// two of its knots; above it the projected midpoint becomes a knot. The motion between knots is that
+/// projection, so its difference from the spline the retimer bounds stays below this times about 8 / h^2 in
+/// acceleration per unit path speed squared (h the knot spacing).
+inline constexpr double kExecutedMidpointCorrection = 1e-7;
+/// Rounds of midpoint insertion, and the knot spacing (rad) below which a segment is not split.
+inline constexpr int kExecutedRefinementRounds = 8;
+inline constexpr double kExecutedMinKnotSpacing = 1e-5;
+
 /// Why buildExecutedPath failed.
 enum class ExecutedPathFailure {
   kNone,
@@ -83,6 +100,7 @@ struct ExecutedPathReport {
   int samples = 0;              ///< projected points the spline runs through
   int leader_resolved = 0;      ///< of those, projected by re-solving the leader (the second chart)
   double max_correction = 0.0;  ///< rad, largest projection move from the planner-state spline
+  int refined_knots = 0;        ///< projected midpoints added where the executed spline left the constraint
   /// The chart of each knot of the executed spline (the planner's states take their predecessor's): samples of
   /// the spline between knots k and k+1 are projected on charts[k], the chart their neighbours came from.
   std::vector<ProjectionChart> charts;
