@@ -6,8 +6,9 @@
 //   BM_IkAnalyticRaw/ur5: the closed form alone, all 8 branches (solveBranch computes them all).
 //   BM_IkAnalytic/iiwa14: all 8 branches of the iiwa14 solver at one arm angle psi (solveAllBranches).
 //   BM_IkAnalyticNearest/<robot>: the IkSolver::solve of the analytic solvers (branch/psi of a seed).
-//   BM_ChartFollower/<setup>/<mode>: one sigma evaluation (follower IK from the previous follower state along a
-//                                    leader path with 0.01 rad steps).
+//   BM_ChartFollower/<setup>/dls_warm: one evaluation of the engine's chart sigma (BimanualSystem::lift: the
+//                                      follower's warm DLS from the previous follower state along a leader path
+//                                      with 0.01 rad steps).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -18,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "duet/kinematics/ik_chart.hpp"
+#include "duet/engine/problem.hpp"
 #include "duet/kinematics/setup.hpp"
 #include "duet/kinematics/ik_dls.hpp"
 #include "duet/kinematics/sampling.hpp"
@@ -196,32 +197,28 @@ void bmAnalyticIiwa(benchmark::State& state, bool nearest) {
   state.counters[nearest ? "success_rate" : "mean_solutions"] = n ? double(n_solutions) / double(n) : 0.0;
 }
 
-// One chart evaluation: the follower for leader q_L seeded with the follower state of the previous leader
-// configuration on a 0.01 rad step. Counters: success_rate, mean_jump and max_jump (inf-norm follower change, rad).
-void bmChart(benchmark::State& state, const char* setup_file, duet::FollowerMode mode) {
-  auto loaded = duet::loadBimanualSetup(std::string(DUET_ROBOTS_DIR) + "/setups/" + setup_file);
+// One evaluation of the engine's chart (BimanualSystem::lift, the follower's warm DLS corrector): the follower
+// for leader q_L seeded with the follower state of the previous leader configuration on a 0.01 rad step.
+// Counters: success_rate, mean_jump and max_jump (inf-norm follower change, rad).
+void bmChart(benchmark::State& state, const char* setup_file, const char* scene_file) {
+  duet::ProblemSpec spec;
+  spec.setup_file = std::string(DUET_ROBOTS_DIR) + "/setups/" + setup_file;
+  spec.scene_file = std::string(DUET_ROBOTS_DIR) + "/scenes/" + scene_file;
+  auto loaded = duet::loadProblem(spec);
   if (!loaded.ok()) throw std::runtime_error(loaded.error().describe());
-  const duet::BimanualSetup setup = std::move(loaded).value();
-  const duet::FollowerChart chart(setup, setup.default_leader, setup.transforms.front().X_LR, mode);
-  const duet::ArmSetup& L = setup.arm(chart.leader());
-  const duet::ArmSetup& F = setup.arm(chart.follower());
-  duet::DlsSettings quick;
-  quick.cold_restarts = 8;
-  const duet::DlsIkSolver leader_dls(L.model, quick);
-  const duet::DlsIkSolver follower_dls(F.model);
+  const duet::Problem problem = std::move(loaded).value();
+  const duet::BimanualSystem& sys = *problem.system;
+  duet::SystemWorkspace ws(sys.world());
   std::mt19937_64 rng(21);
-  duet::IkWorkspace ws(21);
   std::vector<duet::VectorX> leaders;
   std::vector<duet::VectorX> seeds;
-  const auto fq = configs(*F.model, 4096, 0.2);
-  for (std::size_t i = 0; i < fq.size() && leaders.size() < 256; ++i) {
-    const Eigen::Isometry3d X_WL = F.toolPose(fq[i]) * chart.leaderToFollowerTool().inverse();
-    duet::VectorX qL;
-    if (leader_dls.solveCold(L.X_WB.inverse() * X_WL * L.X_EeT.inverse(), ws, qL) != duet::IkStatus::kSolved) continue;
-    duet::VectorX dir(qL.size());
-    for (int j = 0; j < dir.size(); ++j) dir[j] = std::uniform_real_distribution<double>(-0.01, 0.01)(rng);
-    leaders.push_back(qL + dir);
-    seeds.push_back(fq[i]);
+  const int nL = sys.leaderDof(), nF = sys.followerDof();
+  duet::VectorX q(sys.dof());
+  while (leaders.size() < 256 && sys.randomValidState(rng, ws, q)) {
+    duet::VectorX dir(nL);
+    for (int j = 0; j < nL; ++j) dir[j] = std::uniform_real_distribution<double>(-0.01, 0.01)(rng);
+    leaders.push_back(q.head(nL) + dir);
+    seeds.push_back(q.tail(nF));
   }
   if (leaders.empty()) throw std::runtime_error("no chart states");
   duet::VectorX qF;
@@ -231,7 +228,7 @@ void bmChart(benchmark::State& state, const char* setup_file, duet::FollowerMode
   double jump_sum = 0.0;
   double jump_max = 0.0;
   for (auto _ : state) {
-    const duet::IkStatus st = chart.follower(leaders[k], seeds[k], ws, qF);
+    const duet::IkStatus st = sys.lift(leaders[k], seeds[k], ws, qF);
     benchmark::DoNotOptimize(qF.data());
     if (st == duet::IkStatus::kSolved) {
       ++ok;
@@ -251,11 +248,9 @@ void bmChart(benchmark::State& state, const char* setup_file, duet::FollowerMode
 
 BENCHMARK_CAPTURE(bmAnalyticIiwa, all, false)->Name("BM_IkAnalytic/iiwa14");
 BENCHMARK_CAPTURE(bmAnalyticIiwa, nearest, true)->Name("BM_IkAnalyticNearest/iiwa14");
-BENCHMARK_CAPTURE(bmChart, ur5_solver, "dual_ur5.json", duet::FollowerMode::kSolver)->Name("BM_ChartFollower/dual_ur5/solver");
-BENCHMARK_CAPTURE(bmChart, ur5_dls, "dual_ur5.json", duet::FollowerMode::kDlsWarm)->Name("BM_ChartFollower/dual_ur5/dls_warm");
-BENCHMARK_CAPTURE(bmChart, iiwa_solver, "dual_iiwa14_shelves.json", duet::FollowerMode::kSolver)->Name("BM_ChartFollower/dual_iiwa14/solver");
-BENCHMARK_CAPTURE(bmChart, iiwa_dls, "dual_iiwa14_shelves.json", duet::FollowerMode::kDlsWarm)->Name("BM_ChartFollower/dual_iiwa14/dls_warm");
-BENCHMARK_CAPTURE(bmChart, gen3_dls, "dual_gen3.json", duet::FollowerMode::kSolver)->Name("BM_ChartFollower/dual_gen3/solver");
+BENCHMARK_CAPTURE(bmChart, ur5, "dual_ur5.json", "ur5_none.json")->Name("BM_ChartFollower/dual_ur5/dls_warm");
+BENCHMARK_CAPTURE(bmChart, iiwa, "dual_iiwa14_shelves.json", "iiwa_shelves.json")->Name("BM_ChartFollower/dual_iiwa14/dls_warm");
+BENCHMARK_CAPTURE(bmChart, gen3, "dual_gen3.json", "gen3_none.json")->Name("BM_ChartFollower/dual_gen3/dls_warm");
 BENCHMARK(bmAnalyticUr5)->Name("BM_IkAnalytic/ur5");
 BENCHMARK(bmAnalyticRawUr5)->Name("BM_IkAnalyticRaw/ur5");
 BENCHMARK(bmAnalyticNearestUr5)->Name("BM_IkAnalyticNearest/ur5");
