@@ -26,8 +26,8 @@ const char* to_string(PipelineStatus s) {
 namespace {
 using Clock = std::chrono::steady_clock;
 // Distance (m) beyond the acceptance's clearance that the fine states of a kept step must keep, against the
-// half of a body point's motion per 1 kHz sample that the acceptance adds near obstacles (up to ~0.5 mm at full
-// speed, less on the slow taut stretches): 0.5 mm cost 10 % length on middle->bottom in repairs, 0.3 mm none.
+// half of a body point's motion per 1 kHz sample that the acceptance adds near obstacles (docs/engine.md,
+// "The padded world", has how the value was chosen).
 constexpr double kRefineMotionAllowance = 0.0003;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 

@@ -26,9 +26,8 @@ struct PipelineSettings {
   bool simplify = true;              ///< shortcutting on/off (the paper's ablation)
   /// Simplify by tightenPath (path_tightening.hpp: shortcuts, greedy reach, an elastic band of corners)
   /// instead of random shortcuts, within shortcut_time_limit (a wall-time budget: the one stage whose result
-  /// depends on the machine's speed). It spends its whole budget; on the iiwa shelves
-  /// its paths were up to 15 % shorter (docs/engine.md, "Path tightening"). Its edges are made at the planner's
-  /// step; refine() then checks and repairs them at the fine step.
+  /// depends on the machine's speed). It spends its whole budget (docs/engine.md, "Path tightening", has what it
+  /// gains). Its edges are made at the planner's step; refine() then checks and repairs them at the fine step.
   bool tighten = false;
   /// Route search (route_search.hpp) on the planner's path before simplification: an informed lazy roadmap
   /// between its ends replaces it by a cheaper way around the obstacles, which shortcutting cannot reach.
@@ -37,15 +36,14 @@ struct PipelineSettings {
   /// interpolation is the planner's.
   bool route_search = true;
   /// Route search also on systems where it was not measured to pay. Off: it runs only where the follower has
-  /// the analytic arm-angle IK (the iiwa, routeSearchPays): on the shelves it costs 0.4-0.6 s and shortens
-  /// the trajectories 10-35 %; on the UR5 and Gen3 pose queries it cost 1-6 s per query for trajectories 8 %
-  /// shorter on average, half of them longer (docs/engine.md, "Route search").
+  /// the analytic arm-angle IK (the iiwa, routeSearchPays; docs/engine.md, "Route search", has the cost and the
+  /// gain on each setup).
   bool route_search_everywhere = false;
   RouteSearchSettings route;  ///< its interpolation and cost are set from `planner` and `cost`
   /// Clearance (m) that post-processing keeps (route search, tightening, shortcuts, the segment check and its
   /// repairs): they validate on a copy of the collision world padded by this (Problem::route_system, or one the
-  /// pipeline builds, ~12 ms), so that their taut paths leave the acceptance its clearance plus the motion
-  /// between samples (at full speed a body point moves up to ~1 mm per 1 kHz sample on the iiwa). When the
+  /// pipeline builds), so that their taut paths leave the acceptance its clearance plus the motion between
+  /// samples (docs/engine.md, "Acceptance"). When the
   /// path's ends are closer than this to something, they validate on the problem's own world. 0: always the
   /// problem's own. Keep it above acceptance.clearance.
   double route_clearance = 0.002;

@@ -73,7 +73,7 @@ struct PlannerSettings {
   /// Extend the smaller tree in each iteration (ties alternate), and connect the other one toward it. With
   /// plain alternation a tree whose root sits in a pocket (the shelves) stays small while the other one
   /// floods the free space with densified edges; balancing sends the samples to the trapped tree until it
-  /// is out. On the iiwa shelves it cuts the nodes per plan ~4x (docs/engine.md).
+  /// is out (docs/engine.md has the effect on the iiwa shelves).
   bool balance_trees = true;
   SamplerMode sampler = SamplerMode::kJoint;
   OrientationConstraint orientation;        ///< Cartesian mode only
