@@ -47,7 +47,10 @@ bool validTolerance(double v) { return std::isfinite(v) && v >= 0.0; }
 }  // namespace
 
 TrajectoryVerifier::TrajectoryVerifier(const BimanualSystem& sys, const AcceptanceSettings& settings)
-    : sys_(sys), settings_(settings), ctx_{CollisionContext(sys.world()), CollisionContext(sys.world()), CollisionContext(sys.world())} {
+    : sys_(sys),
+      settings_(settings),
+      ctx_{CollisionContext(sys.world()), CollisionContext(sys.world()), CollisionContext(sys.world())},
+      scratch_{CollisionContext(sys.world()), CollisionContext(sys.world())} {
   for (double v : {settings.residual_tolerance, settings.position_tolerance, settings.limit_tolerance, settings.clearance,
                    settings.velocity_consistency, settings.acceleration_consistency})
     if (!validTolerance(v))
@@ -65,6 +68,9 @@ TrajectoryVerifier::TrajectoryVerifier(const BimanualSystem& sys, const Acceptan
     const double r = link.X_JL.translation().norm() + (s.X_PS * s.bound_center).norm() + s.bound_radius;
     shape_reach[s.arm] = std::max(shape_reach[s.arm], r);
   }
+  for (const CandidatePair& p : world.candidatePairs())
+    if (p.cls == PairClass::kSelf) self_pairs_.push_back(p);
+  self_motion_.assign(self_pairs_.size(), 0.0);
   for (int a = 0; a < 2; ++a) {
     const RobotModel& m = *sys.setup().arms[a].model;
     double chain = 0.0, slack = 0.0;
@@ -201,6 +207,53 @@ void TrajectoryVerifier::checkJoints(const SampleView& s, AcceptanceReport& r) c
   }
 }
 
+double TrajectoryVerifier::armDeviation(int arm, const Eigen::Ref<const Eigen::VectorXd>& qa,
+                                        const Eigen::Ref<const Eigen::VectorXd>& qb, double dt) const {
+  const int nL = sys_.leaderDof(), nF = sys_.followerDof();
+  const bool leader = arm == index(sys_.leader());
+  const double dq = leader ? (qb.head(nL) - qa.head(nL)).cwiseAbs().sum() : (qb.tail(nF) - qa.tail(nF)).cwiseAbs().sum();
+  return reach_[arm] * (0.25 * dq * dq + spline_slack_[arm] * dt * dt);
+}
+
+double TrajectoryVerifier::relativeStepMotion(int a, int b, const CollisionContext& ca, const CollisionContext& cb,
+                                              const Eigen::Ref<const Eigen::VectorXd>& qa,
+                                              const Eigen::Ref<const Eigen::VectorXd>& qb, double dt) const {
+  const CollisionWorld& world = sys_.world();
+  const CollisionShape& sb = world.shapes()[static_cast<std::size_t>(b)];
+  const Eigen::Isometry3d Ya = world.shapePose(ca, a).inverse() * world.shapePose(ca, b);
+  const Eigen::Isometry3d Yb = world.shapePose(cb, a).inverse() * world.shapePose(cb, b);
+  const double dc = (Yb * sb.bound_center - Ya * sb.bound_center).norm();
+  const double rot = (Yb.linear() - Ya.linear()).norm() / std::sqrt(2.0);
+  return dc + sb.bound_radius * rot + armDeviation(sb.arm, qa, qb, dt);
+}
+
+bool TrajectoryVerifier::clearByPairClass(const SampleView& s, int k, int prev, int next, double m,
+                                          SystemWorkspace& ws) {
+  const CollisionWorld& world = sys_.world();
+  const double c = settings_.clearance;
+  sys_.toLeftRight(s.q.col(k), ws.q_left, ws.q_right);
+  if (world.minimumDistance(ws.q_left, ws.q_right, ws.collision, mask(PairClass::kScene)).distance < c + 0.5 * m)
+    return false;
+  const PairClassMask others = mask(PairClass::kArmArm) | mask(PairClass::kObject);
+  if (world.minimumDistance(ws.q_left, ws.q_right, ws.collision, others).distance < c + m) return false;
+  if (self_pairs_.empty()) return true;
+  // ws.collision holds sample k's poses (minimumDistance posed them); the neighbours go to the scratch contexts.
+  std::fill(self_motion_.begin(), self_motion_.end(), 0.0);
+  for (int j : {prev, next}) {
+    if (j < 0) continue;
+    CollisionContext& cj = scratch_[j < k ? 0 : 1];
+    sys_.toLeftRight(s.q.col(j), ws.q_left, ws.q_right);
+    world.updatePoses(ws.q_left, ws.q_right, cj);
+    const double dt = std::abs(s.time[static_cast<std::size_t>(j)] - s.time[static_cast<std::size_t>(k)]);
+    for (std::size_t p = 0; p < self_pairs_.size(); ++p)
+      self_motion_[p] = std::max(self_motion_[p], relativeStepMotion(self_pairs_[p].a, self_pairs_[p].b, ws.collision,
+                                                                     cj, s.q.col(k), s.q.col(j), dt));
+  }
+  for (std::size_t p = 0; p < self_pairs_.size(); ++p)
+    if (world.pairDistanceAt(self_pairs_[p], ws.collision) < c + 0.5 * self_motion_[p]) return false;
+  return true;
+}
+
 double TrajectoryVerifier::stepMotion(const CollisionContext& a, const CollisionContext& b,
                                       const Eigen::Ref<const Eigen::VectorXd>& qa,
                                       const Eigen::Ref<const Eigen::VectorXd>& qb, double dt) const {
@@ -251,7 +304,7 @@ void TrajectoryVerifier::checkCollisions(const SampleView& s, AcceptanceReport& 
     const double m = std::max(before, after);
     ++r.collision_checks;
     // Two moving bodies may approach by 2 m over a step, a body and an obstacle by m.
-    if (!world.isClearAt(ctx(k), c + m, c + 0.5 * m)) {
+    if (!world.isClearAt(ctx(k), c + m, c + 0.5 * m) && !clearByPairClass(s, k, k - 1, k + 1 < N ? k + 1 : -1, m, ws)) {
       // Name what is wrong: contact, too little clearance, or too little to cover the motion.
       sys_.toLeftRight(s.q.col(k), ws.q_left, ws.q_right);
       const DistanceReport d = world.minimumDistance(ws.q_left, ws.q_right, ws.collision);

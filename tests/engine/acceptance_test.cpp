@@ -5,17 +5,21 @@
 
 #include <atomic>
 #include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <thread>
 
 #include "duet/engine/acceptance.hpp"
 #include "duet/engine/executed_path.hpp"
 #include "duet/engine/pipeline.hpp"
+#include "duet/kinematics/sampling.hpp"
 #include "engine_fixtures.hpp"
 
 using namespace duet;
 using duet::test::keyConfiguration;
 using duet::test::loadSetup;
+using duet::test::robotsPath;
 
 namespace {
 // The largest |v|/v_max, |a|/a_max and |dq|/(v_max dt) of the positions' finite differences, and the largest
@@ -211,6 +215,91 @@ TEST_CASE("the acceptance finds each defect of the exported samples where it is:
     t.time.pop_back();
     REQUIRE(verifier.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws).failed == AcceptanceCheck::kInvalidInput);
   }
+}
+
+TEST_CASE("two bodies of one arm are judged by their relative motion: a fast motion near self-contact is accepted "
+          "only where a dense check of it finds every pair clear") {
+  const Problem p = loadSetup("dual_ur5", "ur5_none");
+  const BimanualSystem& sys = *p.system;
+  const CollisionWorld& world = sys.world();
+  SystemWorkspace ws(sys.world());
+  CollisionContext ca(world), cb(world);
+  AcceptanceSettings a;  // the geometry alone: the right arm moves without the left, off the constraint
+  a.residual_tolerance = a.position_tolerance = a.limit_tolerance = 1e9;
+  a.velocity_consistency = a.acceleration_consistency = 1e9;
+  TrajectoryVerifier verifier(sys, a);
+  std::mt19937_64 rng(23);
+  VectorX q0(sys.dof());
+  REQUIRE(sys.randomValidState(rng, ws, q0));
+  VectorX left, right;
+  sys.toLeftRight(q0, left, right);
+  const RobotModel& R = *sys.setup().arm(Arm::kRight).model;
+  const bool left_leads = sys.leader() == Arm::kLeft;
+  auto full = [&](const VectorX& r) {
+    VectorX q(sys.dof());
+    if (left_leads) q << left, r;
+    else q << r, left;
+    return q;
+  };
+  auto selfDistance = [&](const VectorX& r) {
+    return world.minimumDistance(left, r, ws.collision, mask(PairClass::kSelf)).distance;
+  };
+  int near = 0, accepted = 0, accepted_beyond_uniform = 0, refused = 0;
+  for (int draw = 0; draw < 3000 && near < 40; ++draw) {
+    // A right-arm configuration 0.1-0.5 mm from its own contact: bisect between a free and a self-colliding one.
+    VectorX free_r = randomConfiguration(R, rng), hit = randomConfiguration(R, rng);
+    if (selfDistance(free_r) <= 1e-3 || selfDistance(hit) > 0.0) continue;
+    for (int it = 0; it < 60; ++it) {
+      const VectorX mid = 0.5 * (free_r + hit);
+      (selfDistance(mid) > 0.0 ? free_r : hit) = mid;
+      const double d = selfDistance(free_r);
+      if (d >= 1e-4 && d <= 5e-4) break;
+    }
+    const double d_self = selfDistance(free_r);
+    if (d_self < 1e-4 || d_self > 5e-4) continue;
+    if (world.minimumDistance(left, free_r, ws.collision).distance < d_self) continue;  // the self pair is nearest
+    ++near;
+    for (double speed : {0.5, 3.0}) {  // rad/s along a random joint direction, samples 1 ms apart
+      VectorX u = randomConfiguration(R, rng);
+      u /= u.cwiseAbs().maxCoeff();
+      const int n = 21;
+      SampledTrajectory t;
+      t.time.resize(n);
+      t.q.resize(sys.dof(), n);
+      for (int k = 0; k < n; ++k) {
+        t.time[k] = 1e-3 * k;
+        t.q.col(k) = full(free_r + (k - n / 2) * speed * 1e-3 * u);
+      }
+      t.qd = Eigen::MatrixXd::Zero(sys.dof(), n);
+      t.qdd = Eigen::MatrixXd::Zero(sys.dof(), n);
+      const AcceptanceReport rep = verifier.verify(SampleView{t.time, t.q, t.qd, t.qdd}, ws);
+      if (!rep.passed()) {
+        ++refused;
+        continue;
+      }
+      ++accepted;
+      INFO("draw " << draw << " speed " << speed << " self distance " << d_self);
+      CHECK(denseClearance(sys, t, 40, ws) > 0.0);
+      // The world motion of the fastest body over one step, independently: beyond twice the self distance, a
+      // rule that bounds every pair by it would have refused the middle sample.
+      double world_motion = 0.0;
+      VectorX l, r;
+      sys.toLeftRight(t.q.col(n / 2), l, r);
+      world.updatePoses(l, r, ca);
+      sys.toLeftRight(t.q.col(n / 2 + 1), l, r);
+      world.updatePoses(l, r, cb);
+      for (std::size_t i = 0; i < world.shapes().size(); ++i)
+        if (world.shapes()[i].arm >= 0)
+          world_motion = std::max(world_motion, (world.shapePose(cb, static_cast<int>(i)).translation() -
+                                                 world.shapePose(ca, static_cast<int>(i)).translation()).norm());
+      if (world_motion > 2.0 * d_self) ++accepted_beyond_uniform;
+    }
+  }
+  INFO(near << " near-contact configurations, " << accepted << " motions accepted (" << accepted_beyond_uniform
+            << " beyond a uniform bound), " << refused << " refused");
+  REQUIRE(near >= 10);
+  CHECK(accepted_beyond_uniform >= 1);
+  CHECK(refused >= 1);
 }
 
 TEST_CASE("the executed path runs through the planner's states bit for bit and through projected points on the "

@@ -226,6 +226,11 @@ class CollisionWorld {
   /// Tests one candidate pair on the poses in ctx (with padding; poses from updatePoses). Internal hook for
   /// tests and tools.
   [[nodiscard]] bool pairCollides(const CandidatePair& pair, const CollisionContext& ctx) const;
+  /// Geometric distance of one candidate pair on the poses in ctx (padding not applied; 0 when they penetrate),
+  /// as minimumDistance measures it. No heap allocation.
+  [[nodiscard]] double pairDistanceAt(const CandidatePair& pair, const CollisionContext& ctx) const {
+    return pairDistance(pair, ctx);
+  }
   /// pairCollides without the local-box filter in front of the GJK: the plain narrow phase the tests hold the
   /// filtered one to.
   [[nodiscard]] bool pairCollidesUnfiltered(const CandidatePair& pair, const CollisionContext& ctx) const;

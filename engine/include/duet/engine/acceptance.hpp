@@ -119,12 +119,30 @@ class TrajectoryVerifier {
   double stepMotion(const CollisionContext& a, const CollisionContext& b, const Eigen::Ref<const Eigen::VectorXd>& qa,
                     const Eigen::Ref<const Eigen::VectorXd>& qb, double dt) const;
 
+  // The motion of shape b relative to shape a (two bodies of the same arm) between two posed samples: b's
+  // bounding-sphere chord in a's frame plus the arm's deviation bound (the joints between them move it; the
+  // arm's whole chain bounds them).
+  double relativeStepMotion(int a, int b, const CollisionContext& ca, const CollisionContext& cb,
+                            const Eigen::Ref<const Eigen::VectorXd>& qa, const Eigen::Ref<const Eigen::VectorXd>& qb,
+                            double dt) const;
+  // The deviation term of stepMotion for one arm (0 left, 1 right).
+  double armDeviation(int arm, const Eigen::Ref<const Eigen::VectorXd>& qa, const Eigen::Ref<const Eigen::VectorXd>& qb,
+                      double dt) const;
+  // The test of sample k by pair class, for a sample the uniform test refused: obstacles keep clearance + m/2,
+  // the other arm and the object clearance + m, and two bodies of one arm clearance + half their relative motion
+  // (they move together: their relative motion is that of the joints between them). prev/next: the neighbours'
+  // indices into the samples (-1 where there is none).
+  bool clearByPairClass(const SampleView& s, int k, int prev, int next, double m, SystemWorkspace& ws);
+
   const BimanualSystem& sys_;
   AcceptanceSettings settings_;
+  std::vector<CandidatePair> self_pairs_;  // candidate shape pairs of two bodies of the same arm
+  std::vector<double> self_motion_;         // their relative motion to a refused sample's neighbours (scratch)
   double reach_[2] = {0.0, 0.0};
   double spline_slack_[2] = {0.0, 0.0};  // sum_j a_j / 8 per arm (rad/s^2), times dt^2 for a step
   std::vector<int> moving_;              // shapes that move with an arm
   CollisionContext ctx_[3];  // poses of samples k-1, k, k+1 (rotating)
+  CollisionContext scratch_[2];  // poses of a refused sample's neighbours (clearByPairClass)
 };
 
 }  // namespace duet
