@@ -49,8 +49,7 @@ bool validTolerance(double v) { return std::isfinite(v) && v >= 0.0; }
 TrajectoryVerifier::TrajectoryVerifier(const BimanualSystem& sys, const AcceptanceSettings& settings)
     : sys_(sys),
       settings_(settings),
-      ctx_{CollisionContext(sys.world()), CollisionContext(sys.world()), CollisionContext(sys.world())},
-      scratch_{CollisionContext(sys.world()), CollisionContext(sys.world())} {
+      ctx_{CollisionContext(sys.world()), CollisionContext(sys.world()), CollisionContext(sys.world())} {
   for (double v : {settings.residual_tolerance, settings.position_tolerance, settings.limit_tolerance, settings.clearance,
                    settings.velocity_consistency, settings.acceleration_consistency})
     if (!validTolerance(v))
@@ -227,7 +226,8 @@ double TrajectoryVerifier::relativeStepMotion(int a, int b, const CollisionConte
   return dc + sb.bound_radius * rot + armDeviation(sb.arm, qa, qb, dt);
 }
 
-bool TrajectoryVerifier::clearByPairClass(const SampleView& s, int k, int prev, int next, double m,
+bool TrajectoryVerifier::clearByPairClass(const SampleView& s, int k, const CollisionContext* prev,
+                                          const CollisionContext& cur, const CollisionContext* next, double m,
                                           SystemWorkspace& ws) {
   const CollisionWorld& world = sys_.world();
   const double c = settings_.clearance;
@@ -237,20 +237,18 @@ bool TrajectoryVerifier::clearByPairClass(const SampleView& s, int k, int prev, 
   const PairClassMask others = mask(PairClass::kArmArm) | mask(PairClass::kObject);
   if (world.minimumDistance(ws.q_left, ws.q_right, ws.collision, others).distance < c + m) return false;
   if (self_pairs_.empty()) return true;
-  // ws.collision holds sample k's poses (minimumDistance posed them); the neighbours go to the scratch contexts.
   std::fill(self_motion_.begin(), self_motion_.end(), 0.0);
-  for (int j : {prev, next}) {
-    if (j < 0) continue;
-    CollisionContext& cj = scratch_[j < k ? 0 : 1];
-    sys_.toLeftRight(s.q.col(j), ws.q_left, ws.q_right);
-    world.updatePoses(ws.q_left, ws.q_right, cj);
+  for (int side : {-1, 1}) {
+    const CollisionContext* cj = side < 0 ? prev : next;
+    if (cj == nullptr) continue;
+    const int j = k + side;
     const double dt = std::abs(s.time[static_cast<std::size_t>(j)] - s.time[static_cast<std::size_t>(k)]);
     for (std::size_t p = 0; p < self_pairs_.size(); ++p)
-      self_motion_[p] = std::max(self_motion_[p], relativeStepMotion(self_pairs_[p].a, self_pairs_[p].b, ws.collision,
-                                                                     cj, s.q.col(k), s.q.col(j), dt));
+      self_motion_[p] = std::max(self_motion_[p], relativeStepMotion(self_pairs_[p].a, self_pairs_[p].b, cur, *cj,
+                                                                     s.q.col(k), s.q.col(j), dt));
   }
   for (std::size_t p = 0; p < self_pairs_.size(); ++p)
-    if (world.pairDistanceAt(self_pairs_[p], ws.collision) < c + 0.5 * self_motion_[p]) return false;
+    if (world.pairDistanceAt(self_pairs_[p], cur) < c + 0.5 * self_motion_[p]) return false;
   return true;
 }
 
@@ -269,13 +267,7 @@ double TrajectoryVerifier::stepMotion(const CollisionContext& a, const Collision
   }
   // Deviation of any body point from its chord along the step: |p''| <= 2 R (sum |dq|)^2 on the joint-space
   // line, at most a quarter of that from the chord; plus a spline's distance from that line.
-  const int nL = sys_.leaderDof(), nF = sys_.followerDof();
-  const double dq_leader = (qb.head(nL) - qa.head(nL)).cwiseAbs().sum();
-  const double dq_follower = (qb.tail(nF) - qa.tail(nF)).cwiseAbs().sum();
-  const int leader = index(sys_.leader()), follower = index(sys_.follower());
-  const double deviation =
-      std::max(reach_[leader] * (0.25 * dq_leader * dq_leader + spline_slack_[leader] * dt * dt),
-               reach_[follower] * (0.25 * dq_follower * dq_follower + spline_slack_[follower] * dt * dt));
+  const double deviation = std::max(armDeviation(0, qa, qb, dt), armDeviation(1, qa, qb, dt));
   return chord + deviation;
 }
 
@@ -304,7 +296,8 @@ void TrajectoryVerifier::checkCollisions(const SampleView& s, AcceptanceReport& 
     const double m = std::max(before, after);
     ++r.collision_checks;
     // Two moving bodies may approach by 2 m over a step, a body and an obstacle by m.
-    if (!world.isClearAt(ctx(k), c + m, c + 0.5 * m) && !clearByPairClass(s, k, k - 1, k + 1 < N ? k + 1 : -1, m, ws)) {
+    if (!world.isClearAt(ctx(k), c + m, c + 0.5 * m) &&
+        !clearByPairClass(s, k, k > 0 ? &ctx(k - 1) : nullptr, ctx(k), k + 1 < N ? &ctx(k + 1) : nullptr, m, ws)) {
       // Name what is wrong: contact, too little clearance, or too little to cover the motion.
       sys_.toLeftRight(s.q.col(k), ws.q_left, ws.q_right);
       const DistanceReport d = world.minimumDistance(ws.q_left, ws.q_right, ws.collision);

@@ -234,13 +234,6 @@ TEST_CASE("two bodies of one arm are judged by their relative motion: a fast mot
   VectorX left, right;
   sys.toLeftRight(q0, left, right);
   const RobotModel& R = *sys.setup().arm(Arm::kRight).model;
-  const bool left_leads = sys.leader() == Arm::kLeft;
-  auto full = [&](const VectorX& r) {
-    VectorX q(sys.dof());
-    if (left_leads) q << left, r;
-    else q << r, left;
-    return q;
-  };
   auto selfDistance = [&](const VectorX& r) {
     return world.minimumDistance(left, r, ws.collision, mask(PairClass::kSelf)).distance;
   };
@@ -268,7 +261,7 @@ TEST_CASE("two bodies of one arm are judged by their relative motion: a fast mot
       t.q.resize(sys.dof(), n);
       for (int k = 0; k < n; ++k) {
         t.time[k] = 1e-3 * k;
-        t.q.col(k) = full(free_r + (k - n / 2) * speed * 1e-3 * u);
+        t.q.col(k) = sys.fromLeftRight(left, free_r + (k - n / 2) * speed * 1e-3 * u);
       }
       t.qd = Eigen::MatrixXd::Zero(sys.dof(), n);
       t.qdd = Eigen::MatrixXd::Zero(sys.dof(), n);

@@ -130,9 +130,10 @@ class TrajectoryVerifier {
                       double dt) const;
   // The test of sample k by pair class, for a sample the uniform test refused: obstacles keep clearance + m/2,
   // the other arm and the object clearance + m, and two bodies of one arm clearance + half their relative motion
-  // (they move together: their relative motion is that of the joints between them). prev/next: the neighbours'
-  // indices into the samples (-1 where there is none).
-  bool clearByPairClass(const SampleView& s, int k, int prev, int next, double m, SystemWorkspace& ws);
+  // (they move together: their relative motion is that of the joints between them). cur: sample k's poses;
+  // prev/next: its neighbours' (null where there is none).
+  bool clearByPairClass(const SampleView& s, int k, const CollisionContext* prev, const CollisionContext& cur,
+                        const CollisionContext* next, double m, SystemWorkspace& ws);
 
   const BimanualSystem& sys_;
   AcceptanceSettings settings_;
@@ -142,7 +143,6 @@ class TrajectoryVerifier {
   double spline_slack_[2] = {0.0, 0.0};  // sum_j a_j / 8 per arm (rad/s^2), times dt^2 for a step
   std::vector<int> moving_;              // shapes that move with an arm
   CollisionContext ctx_[3];  // poses of samples k-1, k, k+1 (rotating)
-  CollisionContext scratch_[2];  // poses of a refused sample's neighbours (clearByPairClass)
 };
 
 }  // namespace duet
